@@ -1,0 +1,66 @@
+cmake_minimum_required(VERSION 3.22)
+project(ngrc VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(NGRC_BUILD_TESTS "Build the test suite" ON)
+option(NGRC_BUILD_BENCH "Build the Google Benchmark suite" ON)
+option(NGRC_BUILD_EXAMPLES "Build the examples" ON)
+option(NGRC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+if(NGRC_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(fmt REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(tomlplusplus REQUIRED)
+find_package(TBB REQUIRED)
+find_package(CLI11 REQUIRED)
+
+# The git hash is recorded in every run.json; it is resolved at configure time.
+execute_process(COMMAND git rev-parse --short=12 HEAD
+  WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
+  OUTPUT_VARIABLE NGRC_GIT_HASH OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT NGRC_GIT_HASH)
+  set(NGRC_GIT_HASH "unknown")
+endif()
+
+add_subdirectory(src)
+add_subdirectory(apps/ngrc)
+
+if(NGRC_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(NGRC_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+if(NGRC_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+install(TARGETS ngrc EXPORT ngrcTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY include/ngrc DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT ngrcTargets NAMESPACE ngrc:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ngrc)
+configure_package_config_file(cmake/ngrcConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/ngrcConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ngrc)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/ngrcConfigVersion.cmake
+  COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/ngrcConfig.cmake
+  ${CMAKE_CURRENT_BINARY_DIR}/ngrcConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ngrc)

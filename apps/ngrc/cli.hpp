@@ -1,0 +1,28 @@
+// The ngrc command-line tool: one CLI11 subcommand per job, each a thin shell
+// over library calls. run() is the whole program, callable from tests.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <functional>
+#include <iosfwd>
+
+namespace ngrc::cli {
+
+/// Where a subcommand writes: machine-readable output to `out`, messages to
+/// `err`. `action` is set by the chosen subcommand and returns the exit code.
+struct Context {
+  std::ostream& out;
+  std::ostream& err;
+  std::function<int()> action;
+};
+
+/// Runs the tool; returns the process exit code (0 ok, 1 bad input or
+/// failure, 2 usage error).
+int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err);
+
+// One registration function per subcommand (one file each: cmd_<name>.cpp).
+void add_orbits_command(CLI::App& app, Context& ctx);
+void add_train_command(CLI::App& app, Context& ctx);
+void add_control_command(CLI::App& app, Context& ctx);
+
+}  // namespace ngrc::cli

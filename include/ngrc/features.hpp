@@ -1,0 +1,107 @@
+// The NG-RC feature vector (Sec. III, Eq. 11-13):
+//
+//     O_total,i = u_i (+) c (+) O_lin,i (+) O_nonlin,i,      O_X,i = c (+) O_lin (+) O_nonlin
+//
+//  - u_i enters linearly only, so the model keeps the Brunovsky form of
+//    Eq. 14:  Y_hat[i+1] = W_X O_X,i + W_u u_i.
+//  - O_lin,i = X_i (+) X_{i-s} (+) ... (+) X_{i-(k-1)s}: the observed
+//    components with k time-delay taps of skip s (the paper: k = 1).
+//  - O_nonlin,i: for each order p in `orders`, the unique monomials of degree
+//    p of O_lin,i, in lexicographic order of their index tuples
+//    (i_1 <= i_2 <= ... <= i_p): x^2, x*y, y^2 for the paper's case.
+//
+// The observed components X (inputs) and the predicted and controlled
+// components Y (outputs) are chosen separately by index into the plant state.
+#pragma once
+
+#include <span>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
+
+namespace ngrc {
+
+struct FeatureSpec {
+  int state_dim = 2;             ///< d_s: dimension of the plant state
+  int control_dim = 1;           ///< d_u: dimension of u
+  std::vector<int> observed{0, 1};  ///< state components in X (inputs)
+  std::vector<int> outputs{0};      ///< state components in Y (predicted, controlled)
+  int taps = 1;                  ///< k: number of time-delay taps
+  int skip = 1;                  ///< s: spacing of the taps in iterations
+  std::vector<int> orders{2};    ///< monomial orders of O_nonlin (each >= 2)
+  bool constant = true;          ///< include the constant feature c
+  double constant_value = 1.0;   ///< c
+
+  /// Throws InputError naming the field and its value.
+  void validate() const;
+
+  [[nodiscard]] int linear_dim() const { return taps * static_cast<int>(observed.size()); }
+  [[nodiscard]] int nonlinear_dim() const;
+  /// Dimension of O_X = c (+) O_lin (+) O_nonlin.
+  [[nodiscard]] int state_feature_dim() const {
+    return (constant ? 1 : 0) + linear_dim() + nonlinear_dim();
+  }
+  /// Dimension of O_total = u (+) O_X.
+  [[nodiscard]] int total_dim() const { return control_dim + state_feature_dim(); }
+  [[nodiscard]] int output_dim() const { return static_cast<int>(outputs.size()); }
+  /// Number of past observations the features need: (k - 1) s + 1.
+  [[nodiscard]] int history_length() const { return (taps - 1) * skip + 1; }
+
+  /// The names of O_total in order, e.g. u, c, x, y, x^2, x*y, y^2. Delayed
+  /// components are written x[-s], x[-2s], ...; with several controls, u1, u2.
+  [[nodiscard]] std::vector<std::string> feature_names(
+      const std::vector<std::string>& state_names) const;
+
+  bool operator==(const FeatureSpec&) const = default;
+};
+
+/// The spec as JSON and back (the `features` block of a model file). The
+/// parser throws InputError naming the key, prefixed with `where`.
+void to_json(nlohmann::json& j, const FeatureSpec& spec);
+[[nodiscard]] FeatureSpec feature_spec_from_json(const nlohmann::json& j, const std::string& where);
+
+/// Builds O_X from a linear feature vector. Construction precomputes the
+/// monomial index table; evaluation does not allocate.
+class FeatureBuilder {
+ public:
+  explicit FeatureBuilder(const FeatureSpec& spec);
+
+  [[nodiscard]] const FeatureSpec& spec() const { return spec_; }
+
+  /// O_X = c (+) lin (+) monomials(lin); `out` has state_feature_dim() entries.
+  void state_features(std::span<const double> lin, std::span<double> out) const noexcept;
+
+ private:
+  FeatureSpec spec_;
+  // Monomial m multiplies lin[index_[offset_[m]] ... index_[offset_[m+1]-1]].
+  std::vector<int> index_;
+  std::vector<int> offset_;
+};
+
+/// A ring buffer of the last history_length() observed vectors, for running
+/// the features along a trajectory without allocation.
+class ObservationHistory {
+ public:
+  explicit ObservationHistory(const FeatureSpec& spec);
+
+  /// Fills the whole history with the observation of `state` (the "hold"
+  /// initialisation: the plant is taken to have rested at `state`).
+  void fill(std::span<const double> state) noexcept;
+  /// Appends the observation of `state` as the newest entry.
+  void push(std::span<const double> state) noexcept;
+  /// O_lin for the newest entry.
+  void linear(std::span<double> lin) const noexcept;
+
+ private:
+  void push_at(int slot, std::span<const double> state) noexcept;
+
+  std::vector<int> observed_;
+  int taps_;
+  int skip_;
+  int length_;
+  int newest_ = 0;
+  std::vector<double> buffer_;  // length_ x observed_, ring
+};
+
+}  // namespace ngrc

@@ -1,0 +1,78 @@
+#include "ngrc/io.hpp"
+
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <unistd.h>
+
+#include "ngrc/error.hpp"
+
+namespace ngrc {
+
+void write_file_atomically(const std::filesystem::path& path,
+                           const std::function<void(std::ostream&)>& write) {
+  namespace fs = std::filesystem;
+  const fs::path dir = path.parent_path().empty() ? fs::path(".") : path.parent_path();
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) {
+    throw InputError("cannot write '" + path.string() + "': directory '" + dir.string() +
+                     "' does not exist");
+  }
+  const fs::path tmp = dir / ("." + path.filename().string() + ".tmp." + std::to_string(getpid()));
+  try {
+    {
+      std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+      if (!out) throw InputError("cannot write '" + path.string() + "': cannot create a file there");
+      write(out);
+      out.flush();
+      if (!out) throw InputError("cannot write '" + path.string() + "': write failed");
+    }
+    fs::rename(tmp, path, ec);
+    if (ec) throw InputError("cannot write '" + path.string() + "': " + ec.message());
+  } catch (...) {
+    fs::remove(tmp, ec);
+    throw;
+  }
+}
+
+std::string read_file(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    throw InputError("cannot read '" + path.string() + "': it is a directory");
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError("cannot read '" + path.string() + "': no such file or not readable");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::string format_double(double value) {
+  if (std::isnan(value)) return "nan";
+  if (std::isinf(value)) return value > 0 ? "inf" : "-inf";
+  char buf[32];
+  const auto result = std::to_chars(buf, buf + sizeof(buf), value);
+  return {buf, result.ptr};
+}
+
+double parse_finite_double(std::string_view text, std::string_view what) {
+  double value = 0.0;
+  const char* begin = text.data();
+  const char* end = text.data() + text.size();
+  if (!text.empty() && *begin == '+') ++begin;
+  const auto result = std::from_chars(begin, end, value);
+  if (text.empty() || result.ec != std::errc() || result.ptr != end) {
+    throw InputError(std::string(what) + ": '" + std::string(text) + "' is not a number");
+  }
+  if (!std::isfinite(value)) {
+    throw InputError(std::string(what) + ": '" + std::string(text) + "' is not a finite number");
+  }
+  return value;
+}
+
+std::string_view version() { return NGRC_VERSION; }
+std::string_view git_hash() { return NGRC_GIT_HASH; }
+
+}  // namespace ngrc
