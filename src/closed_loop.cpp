@@ -1,7 +1,7 @@
 #include "ngrc/closed_loop.hpp"
 
-#include <cmath>
 #include <fmt/format.h>
+#include <cmath>
 
 #include "ngrc/error.hpp"
 
@@ -18,7 +18,8 @@ std::string_view to_string(HistoryInit init) {
 HistoryInit history_init_from_string(std::string_view name) {
   if (name == "hold") return HistoryInit::hold;
   if (name == "warmup") return HistoryInit::warmup;
-  throw InputError(fmt::format("unknown history initialisation '{}' (expected hold or warmup)", name));
+  throw InputError(
+      fmt::format("unknown history initialisation '{}' (expected hold or warmup)", name));
 }
 
 std::string_view to_string(RunStatus status) {
@@ -32,7 +33,8 @@ void ClosedLoopOptions::validate(const Plant& plant) const {
                                  plant.state_dim(), process_noise.size()));
   }
   for (double s : process_noise) {
-    if (!std::isfinite(s) || s < 0.0) throw InputError(fmt::format("noise sigma must be finite and >= 0, got {}", s));
+    if (!std::isfinite(s) || s < 0.0)
+      throw InputError(fmt::format("noise sigma must be finite and >= 0, got {}", s));
   }
   if (!(divergence_bound > 0.0)) {
     throw InputError(fmt::format("divergence bound must be > 0, got {}", divergence_bound));
@@ -73,12 +75,14 @@ ControlLoop::ControlLoop(const Plant& plant, const Model& model, Controller& con
   model.check_compatible(plant);
   const FeatureSpec& spec = model.spec();
   if (target.output_dim() != spec.output_dim()) {
-    throw InputError(fmt::format("the target has {} component(s) per point, the model has {} output(s)",
-                                 target.output_dim(), spec.output_dim()));
+    throw InputError(
+        fmt::format("the target has {} component(s) per point, the model has {} output(s)",
+                    target.output_dim(), spec.output_dim()));
   }
   if (static_cast<int>(x0.size()) != plant.state_dim()) {
-    throw InputError(fmt::format("the start state has {} value(s), plant '{}' has state dimension {}",
-                                 x0.size(), plant.name(), plant.state_dim()));
+    throw InputError(
+        fmt::format("the start state has {} value(s), plant '{}' has state dimension {}", x0.size(),
+                    plant.name(), plant.state_dim()));
   }
   x_.assign(x0.begin(), x0.end());
   next_.resize(x_.size());
@@ -100,7 +104,8 @@ bool ControlLoop::step() noexcept {
   if (diverged_) return false;
   history_.linear(lin_);
   builder_.state_features(lin_, o_x_);
-  for (std::size_t q = 0; q < outputs_.size(); ++q) y_[q] = x_[static_cast<std::size_t>(outputs_[q])];
+  for (std::size_t q = 0; q < outputs_.size(); ++q)
+    y_[q] = x_[static_cast<std::size_t>(outputs_[q])];
   controller_->compute(o_x_, y_, target_->at(i_), target_->at(i_ + 1), u_);
   advance(*plant_, x_, u_, sigma_, rng_, next_);
   for (double v : next_) {

@@ -1,7 +1,7 @@
 #include "ngrc/controller.hpp"
 
-#include <Eigen/SVD>
 #include <fmt/format.h>
+#include <Eigen/SVD>
 #include <sstream>
 
 #include "ngrc/error.hpp"
@@ -25,8 +25,8 @@ Controller::Controller(const Model& model, Eigen::MatrixXd gain, ControllerOptio
   condition_ = smin > 0.0 ? smax / smin : std::numeric_limits<double>::infinity();
   if (!(smin >= options.min_singular_value) || !(condition_ <= options.max_condition)) {
     std::ostringstream w;
-    w << wu.format(Eigen::IOFormat(Eigen::FullPrecision, Eigen::DontAlignCols, ", ", "; ", "", "",
-                                   "[", "]"));
+    w << wu.format(
+        Eigen::IOFormat(Eigen::FullPrecision, Eigen::DontAlignCols, ", ", "; ", "", "", "[", "]"));
     throw InputError(fmt::format(
         "the learned control weights W_u = {} are too small to act through (smallest singular "
         "value {:.3g}, condition number {:.3g}; need >= {:.3g} and <= {:.3g})",
@@ -55,7 +55,8 @@ void Controller::compute(std::span<const double> state_features, std::span<const
   }
   for (Eigen::Index k = 0; k < pinv_.rows(); ++k) {
     double acc = 0.0;
-    for (Eigen::Index r = 0; r < d_out; ++r) acc += pinv_(k, r) * residual_[static_cast<std::size_t>(r)];
+    for (Eigen::Index r = 0; r < d_out; ++r)
+      acc += pinv_(k, r) * residual_[static_cast<std::size_t>(r)];
     u[static_cast<std::size_t>(k)] = acc;
   }
 }
@@ -65,7 +66,8 @@ Eigen::MatrixXd parse_gain(std::string_view text, int output_dim, std::string_vi
   std::size_t start = 0;
   while (true) {
     const std::size_t end = text.find(';', start);
-    const std::string_view row_text = text.substr(start, end == std::string_view::npos ? text.npos : end - start);
+    const std::string_view row_text =
+        text.substr(start, end == std::string_view::npos ? text.npos : end - start);
     std::vector<double> row;
     std::size_t p = 0;
     while (true) {
@@ -85,8 +87,8 @@ Eigen::MatrixXd parse_gain(std::string_view text, int output_dim, std::string_vi
   const auto n = static_cast<int>(rows.size());
   for (const auto& row : rows) {
     if (static_cast<int>(row.size()) != n) {
-      throw InputError(fmt::format("{}: '{}' is not a square matrix (rows separated by ';')", what,
-                                   text));
+      throw InputError(
+          fmt::format("{}: '{}' is not a square matrix (rows separated by ';')", what, text));
     }
   }
   if (n != output_dim) {
@@ -95,7 +97,8 @@ Eigen::MatrixXd parse_gain(std::string_view text, int output_dim, std::string_vi
   }
   Eigen::MatrixXd k(n, n);
   for (int r = 0; r < n; ++r) {
-    for (int c = 0; c < n; ++c) k(r, c) = rows[static_cast<std::size_t>(r)][static_cast<std::size_t>(c)];
+    for (int c = 0; c < n; ++c)
+      k(r, c) = rows[static_cast<std::size_t>(r)][static_cast<std::size_t>(c)];
   }
   return k;
 }

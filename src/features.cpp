@@ -63,7 +63,8 @@ void FeatureSpec::validate() const {
   std::set<int> seen;
   for (int p : orders) {
     if (p < 2 || p > 8) fail("orders " + join_ints(orders) + " must each be in 2..8");
-    if (!seen.insert(p).second) fail("orders " + join_ints(orders) + " repeats " + std::to_string(p));
+    if (!seen.insert(p).second)
+      fail("orders " + join_ints(orders) + " repeats " + std::to_string(p));
   }
   if (!std::isfinite(constant_value)) fail("constant_value must be finite");
   if (total_dim() > 100000) fail("the feature vector would have more than 100000 entries");
@@ -115,10 +116,14 @@ std::vector<std::string> FeatureSpec::feature_names(
 }
 
 void to_json(nlohmann::json& j, const FeatureSpec& spec) {
-  j = nlohmann::json{{"state_dim", spec.state_dim},     {"control_dim", spec.control_dim},
-                     {"observed", spec.observed},       {"outputs", spec.outputs},
-                     {"taps", spec.taps},               {"skip", spec.skip},
-                     {"orders", spec.orders},           {"constant", spec.constant},
+  j = nlohmann::json{{"state_dim", spec.state_dim},
+                     {"control_dim", spec.control_dim},
+                     {"observed", spec.observed},
+                     {"outputs", spec.outputs},
+                     {"taps", spec.taps},
+                     {"skip", spec.skip},
+                     {"orders", spec.orders},
+                     {"constant", spec.constant},
                      {"constant_value", spec.constant_value}};
 }
 
@@ -136,8 +141,8 @@ FeatureSpec feature_spec_from_json(const nlohmann::json& j, const std::string& w
     try {
       j.at(key).get_to(field);
     } catch (const nlohmann::json::exception&) {
-      throw InputError(where + ": key 'features." + key + "' has the wrong type: " +
-                       j.at(key).dump());
+      throw InputError(where + ": key 'features." + key +
+                       "' has the wrong type: " + j.at(key).dump());
     }
   };
   get("state_dim", spec.state_dim);
@@ -206,8 +211,7 @@ void ObservationHistory::push(std::span<const double> state) noexcept {
 void ObservationHistory::push_at(int slot, std::span<const double> state) noexcept {
   const std::size_t n = observed_.size();
   for (std::size_t q = 0; q < n; ++q) {
-    buffer_[static_cast<std::size_t>(slot) * n + q] =
-        state[static_cast<std::size_t>(observed_[q])];
+    buffer_[static_cast<std::size_t>(slot) * n + q] = state[static_cast<std::size_t>(observed_[q])];
   }
 }
 
@@ -216,7 +220,8 @@ void ObservationHistory::linear(std::span<double> lin) const noexcept {
   std::size_t pos = 0;
   for (int j = 0; j < taps_; ++j) {
     const int slot = ((newest_ - j * skip_) % length_ + length_) % length_;
-    for (std::size_t q = 0; q < n; ++q) lin[pos++] = buffer_[static_cast<std::size_t>(slot) * n + q];
+    for (std::size_t q = 0; q < n; ++q)
+      lin[pos++] = buffer_[static_cast<std::size_t>(slot) * n + q];
   }
 }
 

@@ -1,11 +1,11 @@
 #include "ngrc/io.hpp"
 
+#include <unistd.h>
 #include <charconv>
 #include <cmath>
 #include <fstream>
 #include <random>
 #include <sstream>
-#include <unistd.h>
 
 #include "ngrc/error.hpp"
 
@@ -24,7 +24,8 @@ void write_file_atomically(const std::filesystem::path& path,
   try {
     {
       std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-      if (!out) throw InputError("cannot write '" + path.string() + "': cannot create a file there");
+      if (!out)
+        throw InputError("cannot write '" + path.string() + "': cannot create a file there");
       write(out);
       out.flush();
       if (!out) throw InputError("cannot write '" + path.string() + "': write failed");
@@ -72,7 +73,11 @@ double parse_finite_double(std::string_view text, std::string_view what) {
   return value;
 }
 
-std::string_view version() { return NGRC_VERSION; }
-std::string_view git_hash() { return NGRC_GIT_HASH; }
+std::string_view version() {
+  return NGRC_VERSION;
+}
+std::string_view git_hash() {
+  return NGRC_GIT_HASH;
+}
 
 }  // namespace ngrc

@@ -1,7 +1,7 @@
 #include "ngrc/model.hpp"
 
-#include <cmath>
 #include <fmt/format.h>
+#include <cmath>
 #include <nlohmann/json.hpp>
 #include <set>
 
@@ -26,13 +26,15 @@ Model::Model(FeatureSpec spec, Eigen::MatrixXd weights, std::vector<std::string>
   }
   if (!weights.allFinite()) throw InputError("model: weights contain NaN or inf");
   if (static_cast<int>(names_.size()) != spec_.total_dim()) {
-    throw InputError(fmt::format("model: {} feature names for {} features", names_.size(),
-                                 spec_.total_dim()));
+    throw InputError(
+        fmt::format("model: {} feature names for {} features", names_.size(), spec_.total_dim()));
   }
   w_ = weights;
 }
 
-Eigen::MatrixXd Model::control_weights() const { return w_.leftCols(spec_.control_dim); }
+Eigen::MatrixXd Model::control_weights() const {
+  return w_.leftCols(spec_.control_dim);
+}
 
 Eigen::MatrixXd Model::state_weights() const {
   return w_.rightCols(spec_.state_feature_dim());
@@ -45,7 +47,8 @@ void Model::predict_free(std::span<const double> state_features,
   for (Eigen::Index r = 0; r < w_.rows(); ++r) {
     const double* row = w_.data() + r * w_.cols() + du;
     double acc = 0.0;
-    for (Eigen::Index j = 0; j < nx; ++j) acc += row[j] * state_features[static_cast<std::size_t>(j)];
+    for (Eigen::Index j = 0; j < nx; ++j)
+      acc += row[j] * state_features[static_cast<std::size_t>(j)];
     out[static_cast<std::size_t>(r)] = acc;
   }
 }
@@ -78,12 +81,11 @@ void Model::check_compatible(const Plant& plant) const {
   if (spec_.state_dim != plant.state_dim() || spec_.control_dim != plant.control_dim()) {
     throw InputError(fmt::format(
         "model features are for state_dim {} and control_dim {}, but plant '{}' has {} and {}",
-        spec_.state_dim, spec_.control_dim, plant.name(), plant.state_dim(),
-        plant.control_dim()));
+        spec_.state_dim, spec_.control_dim, plant.name(), plant.state_dim(), plant.control_dim()));
   }
   if (!info_.plant.empty() && info_.plant != plant.name()) {
-    throw InputError(fmt::format("model was trained on plant '{}', not '{}'", info_.plant,
-                                 plant.name()));
+    throw InputError(
+        fmt::format("model was trained on plant '{}', not '{}'", info_.plant, plant.name()));
   }
   const auto expected = spec_.feature_names(plant.state_names());
   if (expected != names_) {
@@ -99,31 +101,31 @@ nlohmann::json Model::to_json() const {
     for (Eigen::Index c = 0; c < w_.cols(); ++c) row.push_back(w_(r, c));
     weights.push_back(row);
   }
-  nlohmann::json training{{"plant", info_.plant},
-                          {"plant_parameters", info_.plant_parameters},
-                          {"seed", info_.seed},
-                          {"train_points", info_.train_points},
-                          {"test_points", info_.test_points},
-                          {"sigma_u", info_.sigma_u},
-                          {"noise_sigma", info_.noise_sigma},
-                          {"alpha", info_.alpha},
-                          {"alpha_mode", info_.alpha_mode},
-                          {"rank", info_.rank},
-                          {"condition_number", info_.condition_number},
-                          {"train_rmse", info_.train_rmse},
-                          {"test_rmse", info_.test_rmse ? nlohmann::json(*info_.test_rmse)
-                                                        : nlohmann::json(nullptr)},
-                          {"restarts", info_.restarts}};
+  nlohmann::json training{
+      {"plant", info_.plant},
+      {"plant_parameters", info_.plant_parameters},
+      {"seed", info_.seed},
+      {"train_points", info_.train_points},
+      {"test_points", info_.test_points},
+      {"sigma_u", info_.sigma_u},
+      {"noise_sigma", info_.noise_sigma},
+      {"alpha", info_.alpha},
+      {"alpha_mode", info_.alpha_mode},
+      {"rank", info_.rank},
+      {"condition_number", info_.condition_number},
+      {"train_rmse", info_.train_rmse},
+      {"test_rmse", info_.test_rmse ? nlohmann::json(*info_.test_rmse) : nlohmann::json(nullptr)},
+      {"restarts", info_.restarts}};
   nlohmann::json features;
   ngrc::to_json(features, spec_);
-  return {{"format", kModelFormat}, {"version", kModelVersion},  {"features", features},
-          {"feature_names", names_}, {"weights", weights},        {"training", training}};
+  return {{"format", kModelFormat},  {"version", kModelVersion}, {"features", features},
+          {"feature_names", names_}, {"weights", weights},       {"training", training}};
 }
 
 Model Model::from_json(const nlohmann::json& j, const std::string& where) {
   auto fail = [&](const std::string& msg) { throw InputError(where + ": " + msg); };
   if (!j.is_object()) fail("a model file must hold a JSON object");
-  static const std::set<std::string> known{"format",  "version", "features",
+  static const std::set<std::string> known{"format",        "version", "features",
                                            "feature_names", "weights", "training"};
   for (const auto& [key, value] : j.items()) {
     if (!known.contains(key)) fail("unknown key '" + key + "'");
@@ -167,7 +169,8 @@ Model Model::from_json(const nlohmann::json& j, const std::string& where) {
     try {
       info.plant = t.value("plant", std::string());
       if (t.contains("plant_parameters")) {
-        for (const auto& [k, v] : t["plant_parameters"].items()) info.plant_parameters[k] = v.get<double>();
+        for (const auto& [k, v] : t["plant_parameters"].items())
+          info.plant_parameters[k] = v.get<double>();
       }
       info.seed = t.value("seed", std::uint64_t{0});
       info.train_points = t.value("train_points", 0);

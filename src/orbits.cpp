@@ -1,22 +1,27 @@
 #include "ngrc/orbits.hpp"
 
+#include <fmt/format.h>
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
-#include <fmt/format.h>
 
 #include "ngrc/error.hpp"
 
 namespace ngrc {
 
 void OrbitOptions::validate() const {
-  if (period < 1 || period > 64) throw InputError(fmt::format("orbits: period must be in 1..64, got {}", period));
+  if (period < 1 || period > 64)
+    throw InputError(fmt::format("orbits: period must be in 1..64, got {}", period));
   if (starts < 1) throw InputError(fmt::format("orbits: starts must be >= 1, got {}", starts));
-  if (max_iterations < 1) throw InputError(fmt::format("orbits: max_iterations must be >= 1, got {}", max_iterations));
-  if (!(tolerance > 0.0)) throw InputError(fmt::format("orbits: tolerance must be > 0, got {}", tolerance));
-  if (!(distinct > 0.0)) throw InputError(fmt::format("orbits: distinct must be > 0, got {}", distinct));
-  if (!(box_margin >= 0.0)) throw InputError(fmt::format("orbits: box_margin must be >= 0, got {}", box_margin));
+  if (max_iterations < 1)
+    throw InputError(fmt::format("orbits: max_iterations must be >= 1, got {}", max_iterations));
+  if (!(tolerance > 0.0))
+    throw InputError(fmt::format("orbits: tolerance must be > 0, got {}", tolerance));
+  if (!(distinct > 0.0))
+    throw InputError(fmt::format("orbits: distinct must be > 0, got {}", distinct));
+  if (!(box_margin >= 0.0))
+    throw InputError(fmt::format("orbits: box_margin must be >= 0, got {}", box_margin));
 }
 
 bool PeriodicOrbit::stable() const {
@@ -48,8 +53,11 @@ struct MapEval {
   std::vector<double> jx, ju, next;
 
   explicit MapEval(const Plant& p)
-      : plant(p), ds(p.state_dim()), u(static_cast<std::size_t>(p.control_dim()), 0.0),
-        jx(static_cast<std::size_t>(ds * ds)), ju(static_cast<std::size_t>(ds * p.control_dim())),
+      : plant(p),
+        ds(p.state_dim()),
+        u(static_cast<std::size_t>(p.control_dim()), 0.0),
+        jx(static_cast<std::size_t>(ds * ds)),
+        ju(static_cast<std::size_t>(ds * p.control_dim())),
         next(static_cast<std::size_t>(ds)) {}
 
   // F^n(x) and its Jacobian.
@@ -90,7 +98,8 @@ std::vector<PeriodicOrbit> find_periodic_orbits(const Plant& plant, const OrbitO
     Eigen::VectorXd x(ds);
     for (int k = 0; k < ds; ++k) {
       const double t = radical_inverse(static_cast<unsigned>(s + 1), kPrimes[k % 16]);
-      x(k) = lo[static_cast<std::size_t>(k)] + t * (hi[static_cast<std::size_t>(k)] - lo[static_cast<std::size_t>(k)]);
+      x(k) = lo[static_cast<std::size_t>(k)] +
+             t * (hi[static_cast<std::size_t>(k)] - lo[static_cast<std::size_t>(k)]);
     }
     bool converged = false;
     Eigen::MatrixXd jac(ds, ds);
@@ -106,7 +115,8 @@ std::vector<PeriodicOrbit> find_periodic_orbits(const Plant& plant, const OrbitO
       if (!dx.allFinite()) break;
       x += dx;
       if (dx.norm() <= 1e-15 * std::max(1.0, x.norm())) {
-        converged = (map.iterate(x, n, nullptr) - x).norm() <= 1e3 * options.tolerance * std::max(1.0, x.norm());
+        converged = (map.iterate(x, n, nullptr) - x).norm() <=
+                    1e3 * options.tolerance * std::max(1.0, x.norm());
         break;
       }
     }
@@ -147,15 +157,18 @@ std::vector<PeriodicOrbit> find_periodic_orbits(const Plant& plant, const OrbitO
     for (int j = 0; j < n; ++j) orbit.points.row(j) = pts.row((j + first) % n);
     for (int j = 0; j < n; ++j) {
       const Eigen::VectorXd next = map.iterate(orbit.points.row(j).transpose(), 1, nullptr);
-      orbit.residual = std::max(orbit.residual, (next - orbit.points.row((j + 1) % n).transpose()).norm());
+      orbit.residual =
+          std::max(orbit.residual, (next - orbit.points.row((j + 1) % n).transpose()).norm());
     }
     Eigen::MatrixXd jac(ds, ds);
     (void)map.iterate(orbit.points.row(0).transpose(), n, &jac);
     const Eigen::EigenSolver<Eigen::MatrixXd> eig(jac, false);
-    for (Eigen::Index k = 0; k < eig.eigenvalues().size(); ++k) orbit.multipliers.push_back(eig.eigenvalues()(k));
+    for (Eigen::Index k = 0; k < eig.eigenvalues().size(); ++k)
+      orbit.multipliers.push_back(eig.eigenvalues()(k));
     std::sort(orbit.multipliers.begin(), orbit.multipliers.end(),
               [](std::complex<double> a, std::complex<double> b) {
-                return std::abs(a) > std::abs(b) || (std::abs(a) == std::abs(b) && a.real() > b.real());
+                return std::abs(a) > std::abs(b) ||
+                       (std::abs(a) == std::abs(b) && a.real() > b.real());
               });
     orbits.push_back(std::move(orbit));
   }

@@ -44,7 +44,9 @@ std::uint64_t Rng::next() noexcept {
   return result;
 }
 
-double Rng::uniform() noexcept { return static_cast<double>(next() >> 11U) * 0x1.0p-53; }
+double Rng::uniform() noexcept {
+  return static_cast<double>(next() >> 11U) * 0x1.0p-53;
+}
 
 double Rng::normal() noexcept {
   if (has_spare_) {

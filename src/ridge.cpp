@@ -1,9 +1,9 @@
 #include "ngrc/ridge.hpp"
 
+#include <fmt/format.h>
 #include <Eigen/QR>
 #include <Eigen/SVD>
 #include <cmath>
-#include <fmt/format.h>
 #include <limits>
 
 #include "ngrc/error.hpp"
@@ -21,8 +21,8 @@ std::string_view to_string(FitStatus status) {
 }
 
 FitStatus fit_status_from_string(std::string_view name) {
-  for (FitStatus s : {FitStatus::ok, FitStatus::rank_deficient, FitStatus::non_finite,
-                      FitStatus::no_data}) {
+  for (FitStatus s :
+       {FitStatus::ok, FitStatus::rank_deficient, FitStatus::non_finite, FitStatus::no_data}) {
     if (to_string(s) == name) return s;
   }
   throw InputError("unknown fit status '" + std::string(name) + "'");
@@ -41,14 +41,13 @@ double prediction_rmse(const Eigen::MatrixXd& weights, const Eigen::MatrixXd& fe
   return std::sqrt(residual.squaredNorm() / static_cast<double>(targets.size()));
 }
 
-RidgeFit fit_ridge(const Eigen::MatrixXd& features, const Eigen::MatrixXd& targets,
-                   double alpha) {
+RidgeFit fit_ridge(const Eigen::MatrixXd& features, const Eigen::MatrixXd& targets, double alpha) {
   if (!std::isfinite(alpha) || alpha < 0.0) {
     throw InputError(fmt::format("ridge: alpha must be finite and >= 0, got {}", alpha));
   }
   if (features.cols() != targets.cols()) {
-    throw InputError(fmt::format("ridge: {} feature columns but {} target columns",
-                                 features.cols(), targets.cols()));
+    throw InputError(fmt::format("ridge: {} feature columns but {} target columns", features.cols(),
+                                 targets.cols()));
   }
   RidgeFit fit;
   fit.alpha = alpha;
@@ -85,9 +84,8 @@ RidgeFit fit_ridge(const Eigen::MatrixXd& features, const Eigen::MatrixXd& targe
   int rank = 0;
   for (Eigen::Index i = 0; i < sv.size(); ++i) rank += sv(i) > threshold ? 1 : 0;
   fit.rank = rank;
-  fit.condition_number = (rank == n && sv(n - 1) > 0.0)
-                             ? smax / sv(n - 1)
-                             : std::numeric_limits<double>::infinity();
+  fit.condition_number =
+      (rank == n && sv(n - 1) > 0.0) ? smax / sv(n - 1) : std::numeric_limits<double>::infinity();
   if (rank < n) {
     fit.status = FitStatus::rank_deficient;
     return fit;
@@ -146,12 +144,13 @@ AlphaSearchResult select_alpha(const Eigen::MatrixXd& train_features,
   const Eigen::MatrixXd b = test_features.transpose() * svd.matrixV();              // M_te x r
   const Eigen::MatrixXd yt = test_targets.transpose();
   const double count = static_cast<double>(test_targets.size());
-  const double tiny = s.size() > 0 ? s(0) * static_cast<double>(std::max(train_features.rows(),
-                                                                          train_features.cols())) *
-                                         std::numeric_limits<double>::epsilon()
-                                   : 0.0;
-  const bool full_rank = s.size() == train_features.rows() &&
-                         (s.size() == 0 || s(s.size() - 1) > tiny);
+  const double tiny =
+      s.size() > 0
+          ? s(0) * static_cast<double>(std::max(train_features.rows(), train_features.cols())) *
+                std::numeric_limits<double>::epsilon()
+          : 0.0;
+  const bool full_rank =
+      s.size() == train_features.rows() && (s.size() == 0 || s(s.size() - 1) > tiny);
 
   Eigen::VectorXd filter(s.size());
   auto rmse_at = [&](double alpha) {
@@ -176,8 +175,7 @@ AlphaSearchResult select_alpha(const Eigen::MatrixXd& train_features,
   if (options.include_zero && full_rank) consider(0.0);
   const double lo = options.log10_alpha_min;
   const double hi = std::log10(options.alpha_max);
-  const int n_grid =
-      static_cast<int>(std::ceil((hi - lo) * options.points_per_decade - 1e-9)) + 1;
+  const int n_grid = static_cast<int>(std::ceil((hi - lo) * options.points_per_decade - 1e-9)) + 1;
   const double step = (hi - lo) / (n_grid - 1);
   int best_index = -1;
   for (int g = 0; g < n_grid; ++g) {

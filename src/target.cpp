@@ -1,7 +1,7 @@
 #include "ngrc/target.hpp"
 
-#include <charconv>
 #include <fmt/format.h>
+#include <charconv>
 #include <sstream>
 
 #include "ngrc/error.hpp"
@@ -24,8 +24,10 @@ std::vector<std::string_view> split(std::string_view text, char sep) {
 }
 
 std::string_view trim(std::string_view s) {
-  while (!s.empty() && (s.front() == ' ' || s.front() == '\t' || s.front() == '\r')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
+  while (!s.empty() && (s.front() == ' ' || s.front() == '\t' || s.front() == '\r'))
+    s.remove_prefix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r'))
+    s.remove_suffix(1);
   return s;
 }
 
@@ -95,11 +97,13 @@ DesiredTrajectory DesiredTrajectory::from_csv(const std::filesystem::path& path,
     }
     values.insert(values.end(), row.begin(), row.end());
   }
-  if (values.empty()) throw InputError(fmt::format("{}: no target values in the file", path.string()));
+  if (values.empty())
+    throw InputError(fmt::format("{}: no target values in the file", path.string()));
   const auto n = static_cast<Eigen::Index>(values.size()) / output_dim;
   Eigen::MatrixXd points(n, output_dim);
   for (Eigen::Index r = 0; r < n; ++r) {
-    for (Eigen::Index c = 0; c < output_dim; ++c) points(r, c) = values[static_cast<std::size_t>(r * output_dim + c)];
+    for (Eigen::Index c = 0; c < output_dim; ++c)
+      points(r, c) = values[static_cast<std::size_t>(r * output_dim + c)];
   }
   return DesiredTrajectory(std::move(points), "file:" + path.string());
 }
@@ -115,7 +119,8 @@ DesiredTrajectory parse_target(std::string_view text, const Plant& plant, const 
   const int d_out = spec.output_dim();
   auto project = [&](const Eigen::MatrixXd& states) {
     Eigen::MatrixXd y(states.rows(), d_out);
-    for (int q = 0; q < d_out; ++q) y.col(q) = states.col(spec.outputs[static_cast<std::size_t>(q)]);
+    for (int q = 0; q < d_out; ++q)
+      y.col(q) = states.col(spec.outputs[static_cast<std::size_t>(q)]);
     return y;
   };
   if (kind == "fixed") {
@@ -126,7 +131,8 @@ DesiredTrajectory parse_target(std::string_view text, const Plant& plant, const 
   if (kind == "orbit") {
     const std::size_t at = arg.find('@');
     const int period = parse_positive_int(arg.substr(0, at), what);
-    const int start = at == std::string_view::npos ? 1 : parse_positive_int(arg.substr(at + 1), what);
+    const int start =
+        at == std::string_view::npos ? 1 : parse_positive_int(arg.substr(at + 1), what);
     const PeriodicOrbit orbit = nth_orbit(plant, period, 1, what);
     if (start > period) {
       throw InputError(fmt::format("{}: the orbit has {} points, asked to start at point {}", what,
@@ -140,13 +146,15 @@ DesiredTrajectory parse_target(std::string_view text, const Plant& plant, const 
     const auto points = d_out == 1 ? split(arg, ',') : split(arg, ';');
     Eigen::MatrixXd y(static_cast<Eigen::Index>(points.size()), d_out);
     for (std::size_t r = 0; r < points.size(); ++r) {
-      const auto comps = d_out == 1 ? std::vector<std::string_view>{points[r]} : split(points[r], ',');
+      const auto comps =
+          d_out == 1 ? std::vector<std::string_view>{points[r]} : split(points[r], ',');
       if (static_cast<int>(comps.size()) != d_out) {
         throw InputError(fmt::format("{}: point {} has {} value(s), need {} (one per output)", what,
                                      r + 1, comps.size(), d_out));
       }
       for (int c = 0; c < d_out; ++c) {
-        y(static_cast<Eigen::Index>(r), c) = parse_finite_double(trim(comps[static_cast<std::size_t>(c)]), what);
+        y(static_cast<Eigen::Index>(r), c) =
+            parse_finite_double(trim(comps[static_cast<std::size_t>(c)]), what);
       }
     }
     return DesiredTrajectory(std::move(y), std::string(text));
@@ -155,8 +163,8 @@ DesiredTrajectory parse_target(std::string_view text, const Plant& plant, const 
     if (arg.empty()) throw InputError(what + ": missing file name");
     return DesiredTrajectory::from_csv(std::filesystem::path(std::string(arg)), d_out);
   }
-  throw InputError(fmt::format("{}: unknown target kind '{}' (expected fixed, orbit, seq or file)",
-                               what, kind));
+  throw InputError(
+      fmt::format("{}: unknown target kind '{}' (expected fixed, orbit, seq or file)", what, kind));
 }
 
 Eigen::VectorXd parse_state(std::string_view text, const Plant& plant, std::string_view what) {
@@ -166,11 +174,12 @@ Eigen::VectorXd parse_state(std::string_view text, const Plant& plant, std::stri
   }
   const auto parts = split(text, ',');
   if (static_cast<int>(parts.size()) != plant.state_dim()) {
-    throw InputError(fmt::format("{}: '{}' has {} value(s), plant '{}' has state dimension {}", what,
-                                 text, parts.size(), plant.name(), plant.state_dim()));
+    throw InputError(fmt::format("{}: '{}' has {} value(s), plant '{}' has state dimension {}",
+                                 what, text, parts.size(), plant.name(), plant.state_dim()));
   }
   Eigen::VectorXd x(plant.state_dim());
-  for (int k = 0; k < plant.state_dim(); ++k) x(k) = parse_finite_double(trim(parts[static_cast<std::size_t>(k)]), what);
+  for (int k = 0; k < plant.state_dim(); ++k)
+    x(k) = parse_finite_double(trim(parts[static_cast<std::size_t>(k)]), what);
   return x;
 }
 

@@ -88,7 +88,8 @@ TrainResult train_model(const Plant& plant, const TrainOptions& options) {
     case FitStatus::non_finite:
     case FitStatus::no_data: result.status = TrainStatus::non_finite; return result;
   }
-  if (test.size() > 0) result.test_rmse = prediction_rmse(result.fit.weights, test.features, test.targets);
+  if (test.size() > 0)
+    result.test_rmse = prediction_rmse(result.fit.weights, test.features, test.targets);
 
   TrainingInfo info;
   info.plant = std::string(plant.name());

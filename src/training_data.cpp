@@ -1,7 +1,7 @@
 #include "ngrc/training_data.hpp"
 
-#include <cmath>
 #include <fmt/format.h>
+#include <cmath>
 
 #include "ngrc/error.hpp"
 
@@ -12,14 +12,16 @@ void TrainingDataOptions::validate(const Plant& plant) const {
     throw InputError(fmt::format("training: points (M_train) must be >= 1, got {}", train_points));
   }
   if (test_points < 0) {
-    throw InputError(fmt::format("training: test points (M_test) must be >= 0, got {}", test_points));
+    throw InputError(
+        fmt::format("training: test points (M_test) must be >= 0, got {}", test_points));
   }
   if (!std::isfinite(sigma_u) || sigma_u < 0.0) {
     throw InputError(fmt::format("training: sigma_u must be finite and >= 0, got {}", sigma_u));
   }
   if (!noise_sigma.empty() && static_cast<int>(noise_sigma.size()) != plant.state_dim()) {
-    throw InputError(fmt::format("training: noise needs {} values (one per state component), got {}",
-                                 plant.state_dim(), noise_sigma.size()));
+    throw InputError(
+        fmt::format("training: noise needs {} values (one per state component), got {}",
+                    plant.state_dim(), noise_sigma.size()));
   }
   for (double s : noise_sigma) {
     if (!std::isfinite(s) || s < 0.0) {
@@ -65,9 +67,9 @@ Dataset dataset_from_trajectory(const FeatureSpec& spec, const Eigen::MatrixXd& 
     const Eigen::Index col = i - warmup;
     for (int k = 0; k < spec.control_dim; ++k) data.features(k, col) = controls(i, k);
     history.linear(lin);
-    builder.state_features(
-        lin, std::span<double>(data.features.col(col).data() + spec.control_dim,
-                               static_cast<std::size_t>(spec.state_feature_dim())));
+    builder.state_features(lin,
+                           std::span<double>(data.features.col(col).data() + spec.control_dim,
+                                             static_cast<std::size_t>(spec.state_feature_dim())));
     for (int q = 0; q < spec.output_dim(); ++q) {
       data.targets(q, col) = states(i + 1, spec.outputs[static_cast<std::size_t>(q)]);
     }

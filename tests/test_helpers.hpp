@@ -1,16 +1,17 @@
 // Shared helpers for the test suite.
 #pragma once
 
-#include <Eigen/Core>
 #include <gtest/gtest.h>
+#include <Eigen/Core>
 
 /// Element-wise |a - b| <= tol, with a readable failure message.
-#define EXPECT_EIGEN_NEAR(a, b, tol)                                                   \
-  do {                                                                                 \
-    const Eigen::MatrixXd ngrc_a_ = (a);                                               \
-    const Eigen::MatrixXd ngrc_b_ = (b);                                               \
-    ASSERT_EQ(ngrc_a_.rows(), ngrc_b_.rows());                                         \
-    ASSERT_EQ(ngrc_a_.cols(), ngrc_b_.cols());                                         \
-    EXPECT_LE((ngrc_a_ - ngrc_b_).cwiseAbs().maxCoeff(), (tol))                        \
-        << "expected\n" << ngrc_b_ << "\ngot\n" << ngrc_a_;                            \
+#define EXPECT_EIGEN_NEAR(a, b, tol)                                                    \
+  do {                                                                                  \
+    const Eigen::MatrixXd ngrc_a_ = (a);                                                \
+    const Eigen::MatrixXd ngrc_b_ = (b);                                                \
+    ASSERT_EQ(ngrc_a_.rows(), ngrc_b_.rows());                                          \
+    ASSERT_EQ(ngrc_a_.cols(), ngrc_b_.cols());                                          \
+    EXPECT_LE((ngrc_a_ - ngrc_b_).cwiseAbs().maxCoeff(), (tol)) << "expected\n"         \
+                                                                << ngrc_b_ << "\ngot\n" \
+                                                                << ngrc_a_;             \
   } while (0)

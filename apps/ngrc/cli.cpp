@@ -10,7 +10,8 @@ namespace ngrc::cli {
 int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err) {
   CLI::App app{"ngrc: learn and control nonlinear maps with next-generation reservoir computing"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", std::string(ngrc::version()) + " (" + std::string(ngrc::git_hash()) + ")");
+  app.set_version_flag("--version",
+                       std::string(ngrc::version()) + " (" + std::string(ngrc::git_hash()) + ")");
   Context ctx{out, err, {}};
   add_orbits_command(app, ctx);
   add_train_command(app, ctx);

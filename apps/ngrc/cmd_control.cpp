@@ -2,6 +2,8 @@
 
 namespace ngrc::cli {
 
-void add_control_command(CLI::App& app, Context& /*ctx*/) { app.add_subcommand("control", "(being written)"); }
+void add_control_command(CLI::App& app, Context& /*ctx*/) {
+  app.add_subcommand("control", "(being written)");
+}
 
 }  // namespace ngrc::cli

@@ -2,6 +2,8 @@
 
 namespace ngrc::cli {
 
-void add_orbits_command(CLI::App& app, Context& /*ctx*/) { app.add_subcommand("orbits", "(being written)"); }
+void add_orbits_command(CLI::App& app, Context& /*ctx*/) {
+  app.add_subcommand("orbits", "(being written)");
+}
 
 }  // namespace ngrc::cli

@@ -2,6 +2,8 @@
 
 namespace ngrc::cli {
 
-void add_train_command(CLI::App& app, Context& /*ctx*/) { app.add_subcommand("train", "(being written)"); }
+void add_train_command(CLI::App& app, Context& /*ctx*/) {
+  app.add_subcommand("train", "(being written)");
+}
 
 }  // namespace ngrc::cli

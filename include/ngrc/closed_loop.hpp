@@ -44,24 +44,24 @@ enum class RunStatus { ok, diverged };
 [[nodiscard]] std::string_view to_string(RunStatus status);
 
 struct ClosedLoopOptions {
-  int steps = 150;                     ///< N: iterations 0..N are recorded
-  std::vector<double> process_noise;   ///< sigma_d per state component (empty: none)
-  double divergence_bound = 1e3;       ///< |X_k| beyond this counts as diverged
+  int steps = 150;                    ///< N: iterations 0..N are recorded
+  std::vector<double> process_noise;  ///< sigma_d per state component (empty: none)
+  double divergence_bound = 1e3;      ///< |X_k| beyond this counts as diverged
   HistoryInit history = HistoryInit::hold;
-  int rmse_begin = 50;                 ///< first iteration of the RMSE window
-  int rmse_end = 150;                  ///< last iteration of the RMSE window (inclusive)
-  std::uint64_t seed = 1;              ///< seeds the process noise
+  int rmse_begin = 50;     ///< first iteration of the RMSE window
+  int rmse_end = 150;      ///< last iteration of the RMSE window (inclusive)
+  std::uint64_t seed = 1;  ///< seeds the process noise
   /// Throws InputError naming the field; `plant` checks process_noise's size.
   void validate(const Plant& plant) const;
 };
 
 struct ClosedLoopResult {
   RunStatus status = RunStatus::ok;
-  std::optional<int> diverged_at;   ///< the iteration whose state diverged
-  Eigen::MatrixXd states;           ///< one row per recorded iteration 0..last
-  Eigen::MatrixXd controls;         ///< u_i for i = 0..last-1
-  Eigen::MatrixXd desired;          ///< Y_des,i for each recorded iteration
-  Eigen::MatrixXd outputs;          ///< Y_i for each recorded iteration
+  std::optional<int> diverged_at;      ///< the iteration whose state diverged
+  Eigen::MatrixXd states;              ///< one row per recorded iteration 0..last
+  Eigen::MatrixXd controls;            ///< u_i for i = 0..last-1
+  Eigen::MatrixXd desired;             ///< Y_des,i for each recorded iteration
+  Eigen::MatrixXd outputs;             ///< Y_i for each recorded iteration
   std::vector<double> relative_error;  ///< |Y_i - Y_des,i| / |Y_des,i| (absolute if Y_des,i = 0)
 
   /// The first iteration i >= 1 whose relative error is below `threshold`.

@@ -23,15 +23,15 @@
 namespace ngrc {
 
 struct FeatureSpec {
-  int state_dim = 2;             ///< d_s: dimension of the plant state
-  int control_dim = 1;           ///< d_u: dimension of u
+  int state_dim = 2;                ///< d_s: dimension of the plant state
+  int control_dim = 1;              ///< d_u: dimension of u
   std::vector<int> observed{0, 1};  ///< state components in X (inputs)
   std::vector<int> outputs{0};      ///< state components in Y (predicted, controlled)
-  int taps = 1;                  ///< k: number of time-delay taps
-  int skip = 1;                  ///< s: spacing of the taps in iterations
-  std::vector<int> orders{2};    ///< monomial orders of O_nonlin (each >= 2)
-  bool constant = true;          ///< include the constant feature c
-  double constant_value = 1.0;   ///< c
+  int taps = 1;                     ///< k: number of time-delay taps
+  int skip = 1;                     ///< s: spacing of the taps in iterations
+  std::vector<int> orders{2};       ///< monomial orders of O_nonlin (each >= 2)
+  bool constant = true;             ///< include the constant feature c
+  double constant_value = 1.0;      ///< c
 
   /// Throws InputError naming the field and its value.
   void validate() const;

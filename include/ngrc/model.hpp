@@ -26,8 +26,8 @@ namespace ngrc {
 
 /// How a model was trained; stored with it and echoed in summaries.
 struct TrainingInfo {
-  std::string plant;             ///< registry name of the plant trained on
-  ParameterMap plant_parameters; ///< its parameter values
+  std::string plant;              ///< registry name of the plant trained on
+  ParameterMap plant_parameters;  ///< its parameter values
   std::uint64_t seed = 0;
   int train_points = 0;
   int test_points = 0;

@@ -22,12 +22,12 @@
 namespace ngrc {
 
 struct OrbitOptions {
-  int period = 1;               ///< n: the minimal period sought
-  int starts = 1024;            ///< Newton starting points (Halton points in the search box)
-  double box_margin = 0.5;      ///< the sampling region's bounding box, widened by this fraction
-  int max_iterations = 60;      ///< Newton iterations per start
-  double tolerance = 1e-13;     ///< |F^n(x) - x| accepted as converged
-  double distinct = 1e-7;       ///< points closer than this are the same
+  int period = 1;            ///< n: the minimal period sought
+  int starts = 1024;         ///< Newton starting points (Halton points in the search box)
+  double box_margin = 0.5;   ///< the sampling region's bounding box, widened by this fraction
+  int max_iterations = 60;   ///< Newton iterations per start
+  double tolerance = 1e-13;  ///< |F^n(x) - x| accepted as converged
+  double distinct = 1e-7;    ///< points closer than this are the same
   void validate() const;
 };
 
@@ -36,7 +36,7 @@ struct PeriodicOrbit {
   Eigen::MatrixXd points;  ///< period x d_s, in map order (see the ordering above)
   /// Eigenvalues of D(F^n) at the first point, largest modulus first.
   std::vector<std::complex<double>> multipliers;
-  double residual = 0.0;   ///< max_j |F(x_j) - x_{j+1}|
+  double residual = 0.0;  ///< max_j |F(x_j) - x_{j+1}|
   [[nodiscard]] bool stable() const;
 };
 

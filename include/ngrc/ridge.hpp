@@ -32,12 +32,12 @@ enum class FitStatus {
 
 struct RidgeFit {
   FitStatus status = FitStatus::no_data;
-  Eigen::MatrixXd weights;   ///< d_out x n_features; empty unless status == ok
-  int rank = 0;              ///< numerical rank of the (stacked) design matrix
+  Eigen::MatrixXd weights;        ///< d_out x n_features; empty unless status == ok
+  int rank = 0;                   ///< numerical rank of the (stacked) design matrix
   double condition_number = 0.0;  ///< sigma_max / sigma_min of the design matrix (inf if singular)
   double alpha = 0.0;
   int samples = 0;
-  double train_rmse = 0.0;   ///< RMSE of W O against Y on the training samples
+  double train_rmse = 0.0;  ///< RMSE of W O against Y on the training samples
   [[nodiscard]] bool ok() const { return status == FitStatus::ok; }
   /// One line, e.g. "ok: rank 7/7, cond 3.1e+02, alpha 0, rmse 1.2e-16".
   [[nodiscard]] std::string brief_report() const;

@@ -46,7 +46,9 @@ std::unique_ptr<Plant> HenonMap::make_mimo(const ParameterMap& overrides) {
   return std::make_unique<HenonMap>(apply_overrides(overrides, true), true);
 }
 
-std::string_view HenonMap::name() const { return two_controls_ ? "henon-mimo" : "henon"; }
+std::string_view HenonMap::name() const {
+  return two_controls_ ? "henon-mimo" : "henon";
+}
 
 std::vector<PlantParameter> HenonMap::parameters() const {
   std::vector<PlantParameter> out{
@@ -85,6 +87,8 @@ Region henon_trapping_region() {
   return Region::polygon({{-1.33, 0.42}, {1.32, 0.133}, {1.245, -0.14}, {-1.06, -0.5}});
 }
 
-Region HenonMap::sampling_region() const { return henon_trapping_region(); }
+Region HenonMap::sampling_region() const {
+  return henon_trapping_region();
+}
 
 }  // namespace ngrc
