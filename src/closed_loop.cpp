@@ -106,7 +106,8 @@ bool ControlLoop::step() noexcept {
   builder_.state_features(lin_, o_x_);
   for (std::size_t q = 0; q < outputs_.size(); ++q)
     y_[q] = x_[static_cast<std::size_t>(outputs_[q])];
-  controller_->compute(o_x_, y_, target_->at(i_), target_->at(i_ + 1), u_);
+  const int next_row = target_row_ + 1 == target_->period() ? 0 : target_row_ + 1;
+  controller_->compute(o_x_, y_, target_->row(target_row_), target_->row(next_row), u_);
   advance(*plant_, x_, u_, sigma_, rng_, next_);
   for (double v : next_) {
     if (!std::isfinite(v) || std::abs(v) > bound_) {
@@ -117,6 +118,7 @@ bool ControlLoop::step() noexcept {
   x_.swap(next_);
   history_.push(x_);
   ++i_;
+  target_row_ = next_row;
   return true;
 }
 

@@ -5,6 +5,7 @@
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <type_traits>
 
 #include "ngrc/error.hpp"
 
@@ -67,7 +68,22 @@ void FeatureSpec::validate() const {
       fail("orders " + join_ints(orders) + " repeats " + std::to_string(p));
   }
   if (!std::isfinite(constant_value)) fail("constant_value must be finite");
-  if (total_dim() > 100000) fail("the feature vector would have more than 100000 entries");
+  // Sizes are checked in floating point first, so that huge taps or orders
+  // cannot overflow the integer arithmetic of linear_dim() and nonlinear_dim().
+  constexpr double kMaxFeatures = 100000;
+  constexpr double kMaxHistory = 1000000;
+  if (static_cast<double>(taps - 1) * static_cast<double>(skip) + 1.0 > kMaxHistory) {
+    fail("taps (k) = " + std::to_string(taps) + " with skip (s) = " + std::to_string(skip) +
+         " need a delay line longer than 1000000 observations");
+  }
+  const double lin = static_cast<double>(taps) * static_cast<double>(observed.size());
+  double features = control_dim + (constant ? 1.0 : 0.0) + lin;
+  for (int p : orders) {
+    double count = 1.0;
+    for (int i = 1; i <= p; ++i) count = count * (lin - 1.0 + i) / i;
+    features += count;
+  }
+  if (features > kMaxFeatures) fail("the feature vector would have more than 100000 entries");
 }
 
 int FeatureSpec::nonlinear_dim() const {
@@ -138,11 +154,24 @@ FeatureSpec feature_spec_from_json(const nlohmann::json& j, const std::string& w
   FeatureSpec spec;
   auto get = [&](const char* key, auto& field) {
     if (!j.contains(key)) throw InputError(where + ": missing key 'features." + key + "'");
+    auto wrong_type = [&] {
+      throw InputError(where + ": key 'features." + key +
+                       "' has the wrong type: " + j.at(key).dump());
+    };
+    // nlohmann converts 2.5 and true to an int silently; integer fields must
+    // hold JSON integers.
+    using Field = std::remove_cvref_t<decltype(field)>;
+    if constexpr (std::is_same_v<Field, int>) {
+      if (!j.at(key).is_number_integer()) wrong_type();
+    } else if constexpr (std::is_same_v<Field, std::vector<int>>) {
+      if (!j.at(key).is_array()) wrong_type();
+      for (const auto& v : j.at(key))
+        if (!v.is_number_integer()) wrong_type();
+    }
     try {
       j.at(key).get_to(field);
     } catch (const nlohmann::json::exception&) {
-      throw InputError(where + ": key 'features." + key +
-                       "' has the wrong type: " + j.at(key).dump());
+      wrong_type();
     }
   };
   get("state_dim", spec.state_dim);
@@ -204,7 +233,7 @@ void ObservationHistory::fill(std::span<const double> state) noexcept {
 }
 
 void ObservationHistory::push(std::span<const double> state) noexcept {
-  newest_ = (newest_ + 1) % length_;
+  newest_ = newest_ + 1 == length_ ? 0 : newest_ + 1;
   push_at(newest_, state);
 }
 
@@ -219,7 +248,9 @@ void ObservationHistory::linear(std::span<double> lin) const noexcept {
   const std::size_t n = observed_.size();
   std::size_t pos = 0;
   for (int j = 0; j < taps_; ++j) {
-    const int slot = ((newest_ - j * skip_) % length_ + length_) % length_;
+    // j * skip_ < length_, so one wrap suffices (no division in the hot loop).
+    int slot = newest_ - j * skip_;
+    if (slot < 0) slot += length_;
     for (std::size_t q = 0; q < n; ++q)
       lin[pos++] = buffer_[static_cast<std::size_t>(slot) * n + q];
   }

@@ -100,6 +100,7 @@ class ControlLoop {
   double bound_;
   Rng rng_;
   long i_ = 0;
+  int target_row_ = 0;  // i_ mod period, kept incrementally (no division per step)
   bool diverged_ = false;
   std::vector<double> x_, next_, u_, y_, lin_, o_x_;
   std::vector<int> outputs_;

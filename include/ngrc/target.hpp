@@ -28,8 +28,12 @@ class DesiredTrajectory {
   /// Y_des,i as a span of output_dim() values (valid for the trajectory's life).
   [[nodiscard]] std::span<const double> at(long i) const noexcept {
     const long n = period();
-    const long row = ((i % n) + n) % n;
-    return {row_major_.data() + row * output_dim(), static_cast<std::size_t>(output_dim())};
+    return row(static_cast<int>(((i % n) + n) % n));
+  }
+  /// Point `r` (0 <= r < period()) of the sequence.
+  [[nodiscard]] std::span<const double> row(int r) const noexcept {
+    return {row_major_.data() + static_cast<std::ptrdiff_t>(r) * output_dim(),
+            static_cast<std::size_t>(output_dim())};
   }
 
   /// Reads a CSV of one row per point and one column per output. A first line
