@@ -73,23 +73,25 @@ RidgeFit fit_ridge(const Eigen::MatrixXd& features, const Eigen::MatrixXd& targe
     design.bottomRows(n) = std::sqrt(alpha) * Eigen::MatrixXd::Identity(n, n);
   }
 
-  Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(design);
-  // The singular values of R equal those of A; they give rank and condition.
-  const Eigen::Index k = std::min(rows, n);
-  const Eigen::MatrixXd r = qr.matrixR().topLeftCorner(k, n).triangularView<Eigen::Upper>();
-  const Eigen::VectorXd sv = Eigen::JacobiSVD<Eigen::MatrixXd>(r).singularValues();
-  const double smax = sv.size() > 0 ? sv(0) : 0.0;
-  const double threshold =
-      smax * static_cast<double>(std::max(rows, n)) * std::numeric_limits<double>::epsilon();
-  int rank = 0;
-  for (Eigen::Index i = 0; i < sv.size(); ++i) rank += sv(i) > threshold ? 1 : 0;
-  fit.rank = rank;
-  fit.condition_number =
-      (rank == n && sv(n - 1) > 0.0) ? smax / sv(n - 1) : std::numeric_limits<double>::infinity();
-  if (rank < n) {
+  // Rank-revealing QR, A P = Q R, with the rank threshold of numpy's
+  // matrix_rank: |r_kk| > max(rows, n) eps |r_11|.
+  Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(rows, n);
+  qr.setThreshold(static_cast<double>(std::max(rows, n)) * std::numeric_limits<double>::epsilon());
+  qr.compute(design);
+  fit.rank = static_cast<int>(qr.rank());
+  if (fit.rank < n) {
+    fit.condition_number = std::numeric_limits<double>::infinity();
     fit.status = FitStatus::rank_deficient;
     return fit;
   }
+  // Condition number kappa_1(R) = |R|_1 |R^-1|_1 of the triangular factor,
+  // computed exactly (n is small). kappa_2(A) = kappa_2(R), and kappa_1(R) is
+  // within a factor n of it; a full SVD would cost several times the fit.
+  const auto r = qr.matrixR().topLeftCorner(n, n).triangularView<Eigen::Upper>();
+  const Eigen::MatrixXd r_inv = r.solve(Eigen::MatrixXd::Identity(n, n));
+  const Eigen::MatrixXd r_full = r;
+  fit.condition_number =
+      r_full.cwiseAbs().colwise().sum().maxCoeff() * r_inv.cwiseAbs().colwise().sum().maxCoeff();
   fit.weights = qr.solve(rhs).transpose();
   fit.status = FitStatus::ok;
   fit.train_rmse = prediction_rmse(fit.weights, features, targets);
@@ -139,7 +141,7 @@ AlphaSearchResult select_alpha(const Eigen::MatrixXd& train_features,
   // O_train^T = U S V^T.
   const Eigen::BDCSVD<Eigen::MatrixXd> svd(train_features.transpose(),
                                            Eigen::ComputeThinU | Eigen::ComputeThinV);
-  const Eigen::VectorXd s = svd.singularValues();
+  const Eigen::VectorXd& s = svd.singularValues();
   const Eigen::MatrixXd c = svd.matrixU().transpose() * train_targets.transpose();  // r x d
   const Eigen::MatrixXd b = test_features.transpose() * svd.matrixV();              // M_te x r
   const Eigen::MatrixXd yt = test_targets.transpose();

@@ -9,9 +9,9 @@
 //     min_W || [O^T; sqrt(alpha) I] W^T - [Y^T; 0] ||_F,
 //
 // which is solved by a column-pivoting Householder QR of the (stacked)
-// design matrix. Its rank and 2-norm condition number (from the singular
-// values of the R factor) are reported; for alpha = 0 a rank-deficient design
-// is the status RankDeficient and no weights are returned.
+// design matrix. Its numerical rank and the 1-norm condition number of its R
+// factor are reported; for alpha = 0 a rank-deficient design is the status
+// rank_deficient and no weights are returned.
 #pragma once
 
 #include <Eigen/Core>
@@ -32,9 +32,11 @@ enum class FitStatus {
 
 struct RidgeFit {
   FitStatus status = FitStatus::no_data;
-  Eigen::MatrixXd weights;        ///< d_out x n_features; empty unless status == ok
-  int rank = 0;                   ///< numerical rank of the (stacked) design matrix
-  double condition_number = 0.0;  ///< sigma_max / sigma_min of the design matrix (inf if singular)
+  Eigen::MatrixXd weights;  ///< d_out x n_features; empty unless status == ok
+  int rank = 0;             ///< numerical rank of the (stacked) design matrix
+  /// kappa_1(R) of the design's QR factor (inf if rank deficient); within a
+  /// factor n_features of the 2-norm condition number sigma_max / sigma_min.
+  double condition_number = 0.0;
   double alpha = 0.0;
   int samples = 0;
   double train_rmse = 0.0;  ///< RMSE of W O against Y on the training samples
