@@ -1,0 +1,136 @@
+// Benchmarks of the hot paths, in the paper's configuration (Henon map,
+// features u, c, x, y, x^2, x*y, y^2, M_train = 10).
+//
+//   build/release/bench/ngrc_bench
+//
+// The control-step benchmark also counts heap allocations inside the timed
+// loop (operator new is instrumented below); the "allocs/step" counter must
+// read 0.
+#include <benchmark/benchmark.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include "ngrc/ngrc.hpp"
+
+namespace {
+std::atomic<long> g_allocations{0};
+}  // namespace
+
+void* operator new(std::size_t size) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace {
+
+ngrc::Model paper_model(const ngrc::Plant& plant) {
+  ngrc::TrainOptions options;
+  auto result = ngrc::train_model(plant, options);
+  if (!result.ok()) std::abort();
+  return *result.model;
+}
+
+// One closed-loop iteration: delay line -> features -> F_hat -> Eq. 8 -> plant
+// step -> divergence check. Tracks P_U2 with K = 0.9 from P_U1, restarting
+// the loop (outside the timing) every 1000 steps to stay in a realistic state.
+void BM_ControlStep(benchmark::State& state) {
+  const auto plant = ngrc::make_plant("henon");
+  const ngrc::Model model = paper_model(*plant);
+  ngrc::Controller controller(model, Eigen::MatrixXd::Constant(1, 1, 0.9));
+  const auto target = ngrc::parse_target("fixed:2", *plant, model.spec());
+  const Eigen::VectorXd x0 = ngrc::parse_state("fixed:1", *plant, "x0");
+  const ngrc::ClosedLoopOptions options;
+  ngrc::ControlLoop loop(*plant, model, controller, target, std::span(x0.data(), 2), options);
+  long steps = 0;
+  const long before = g_allocations.load();
+  for (auto _ : state) {
+    if (++steps % 1000 == 0) {
+      state.PauseTiming();
+      loop = ngrc::ControlLoop(*plant, model, controller, target, std::span(x0.data(), 2), options);
+      state.ResumeTiming();
+    }
+    benchmark::DoNotOptimize(loop.step());
+    benchmark::DoNotOptimize(loop.state().data());
+  }
+  const long restarts = steps / 1000;
+  // Each restart allocates the loop's workspace; subtract what that costs.
+  const long per_restart = [&] {
+    const long a = g_allocations.load();
+    ngrc::ControlLoop probe(*plant, model, controller, target, std::span(x0.data(), 2), options);
+    return g_allocations.load() - a;
+  }();
+  state.counters["allocs/step"] = benchmark::Counter(
+      static_cast<double>(g_allocations.load() - before - restarts * per_restart - per_restart) /
+      static_cast<double>(steps));
+}
+BENCHMARK(BM_ControlStep);
+
+// The control law alone (Eq. 8) on a fixed feature vector.
+void BM_ControlLaw(benchmark::State& state) {
+  const auto plant = ngrc::make_plant("henon");
+  const ngrc::Model model = paper_model(*plant);
+  ngrc::Controller controller(model, Eigen::MatrixXd::Constant(1, 1, 0.9));
+  const double o_x[6] = {1.0, 0.3, 0.1, 0.09, 0.03, 0.01};
+  const double y[1] = {0.3};
+  const double y_des[1] = {-1.13135};
+  double u[1] = {0.0};
+  for (auto _ : state) {
+    controller.compute(o_x, y, y_des, y_des, u);
+    benchmark::DoNotOptimize(u[0]);
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK(BM_ControlLaw);
+
+// Ridge training on 10 samples x 7 features (alpha = 0): the QR solve plus
+// the rank and condition report.
+void BM_FitRidge10(benchmark::State& state) {
+  const auto plant = ngrc::make_plant("henon");
+  ngrc::Rng rng(1);
+  ngrc::TrainingDataOptions data_options;
+  const auto data = ngrc::generate_training_data(*plant, ngrc::FeatureSpec{}, data_options, rng);
+  for (auto _ : state) {
+    auto fit = ngrc::fit_ridge(data.train.features, data.train.targets, 0.0);
+    benchmark::DoNotOptimize(fit.weights.data());
+  }
+}
+BENCHMARK(BM_FitRidge10);
+
+// The whole training on 10 points: data generation from the Henon map,
+// features, ridge fit and model construction.
+void BM_TrainModel10(benchmark::State& state) {
+  const auto plant = ngrc::make_plant("henon");
+  ngrc::TrainOptions options;
+  std::uint64_t seed = 1;
+  for (auto _ : state) {
+    options.seed = seed++;
+    auto result = ngrc::train_model(*plant, options);
+    benchmark::DoNotOptimize(result.fit.weights.data());
+  }
+}
+BENCHMARK(BM_TrainModel10);
+
+// The alpha search of Fig. 3 at M_train = 10, M_test = 50.
+void BM_SelectAlpha(benchmark::State& state) {
+  const auto plant = ngrc::make_plant("henon");
+  ngrc::Rng rng(3);
+  ngrc::TrainingDataOptions data_options;
+  data_options.test_points = 50;
+  data_options.noise_sigma = {1e-3, 1e-3};
+  const auto data = ngrc::generate_training_data(*plant, ngrc::FeatureSpec{}, data_options, rng);
+  for (auto _ : state) {
+    auto r = ngrc::select_alpha(data.train.features, data.train.targets, data.test.features,
+                                data.test.targets);
+    benchmark::DoNotOptimize(r.alpha);
+  }
+}
+BENCHMARK(BM_SelectAlpha);
+
+}  // namespace
+
+BENCHMARK_MAIN();
