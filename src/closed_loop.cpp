@@ -108,7 +108,11 @@ bool ControlLoop::step() noexcept {
     y_[q] = x_[static_cast<std::size_t>(outputs_[q])];
   const int next_row = target_row_ + 1 == target_->period() ? 0 : target_row_ + 1;
   controller_->compute(o_x_, y_, target_->row(target_row_), target_->row(next_row), u_);
-  advance(*plant_, x_, u_, sigma_, rng_, next_);
+  if (sigma_.empty()) {
+    plant_->step(x_, u_, next_);
+  } else {
+    advance(*plant_, x_, u_, sigma_, rng_, next_);
+  }
   for (double v : next_) {
     if (!std::isfinite(v) || std::abs(v) > bound_) {
       diverged_ = true;

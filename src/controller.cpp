@@ -45,6 +45,10 @@ void Controller::compute(std::span<const double> state_features, std::span<const
                          std::span<double> u) noexcept {
   model_->predict_free(state_features, f_hat_);
   const Eigen::Index d_out = k_.rows();
+  if (d_out == 1 && pinv_.rows() == 1) {  // the paper's single-input, single-output case
+    u[0] = pinv_(0, 0) * (y_des_next[0] - f_hat_[0] + k_(0, 0) * (y[0] - y_des[0]));
+    return;
+  }
   for (Eigen::Index r = 0; r < d_out; ++r) {
     double ke = 0.0;
     for (Eigen::Index c = 0; c < d_out; ++c) {
@@ -55,8 +59,9 @@ void Controller::compute(std::span<const double> state_features, std::span<const
   }
   for (Eigen::Index k = 0; k < pinv_.rows(); ++k) {
     double acc = 0.0;
-    for (Eigen::Index r = 0; r < d_out; ++r)
+    for (Eigen::Index r = 0; r < d_out; ++r) {
       acc += pinv_(k, r) * residual_[static_cast<std::size_t>(r)];
+    }
     u[static_cast<std::size_t>(k)] = acc;
   }
 }

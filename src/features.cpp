@@ -200,20 +200,29 @@ FeatureBuilder::FeatureBuilder(const FeatureSpec& spec) : spec_(spec) {
       offset_.push_back(static_cast<int>(index_.size()));
     });
   }
+  quadratic_only_ = spec_.orders == std::vector<int>{2};
 }
 
 void FeatureBuilder::state_features(std::span<const double> lin,
                                     std::span<double> out) const noexcept {
-  std::size_t pos = 0;
-  if (spec_.constant) out[pos++] = spec_.constant_value;
-  for (double v : lin) out[pos++] = v;
+  const double* in = lin.data();
+  double* o = out.data();
+  if (spec_.constant) *o++ = spec_.constant_value;
+  const std::size_t n_lin = lin.size();
+  for (std::size_t j = 0; j < n_lin; ++j) o[j] = in[j];
+  o += n_lin;
+  const int* idx = index_.data();
   const std::size_t monomials = offset_.size() - 1;
+  if (quadratic_only_) {
+    // The paper's case: every monomial is lin[a] * lin[b].
+    for (std::size_t m = 0; m < monomials; ++m) o[m] = in[idx[2 * m]] * in[idx[2 * m + 1]];
+    return;
+  }
+  const int* off = offset_.data();
   for (std::size_t m = 0; m < monomials; ++m) {
-    double prod = 1.0;
-    for (int q = offset_[m]; q < offset_[m + 1]; ++q) {
-      prod *= lin[static_cast<std::size_t>(index_[static_cast<std::size_t>(q)])];
-    }
-    out[pos++] = prod;
+    double prod = in[idx[off[m]]];
+    for (int q = off[m] + 1; q < off[m + 1]; ++q) prod *= in[idx[q]];
+    o[m] = prod;
   }
 }
 
@@ -246,13 +255,15 @@ void ObservationHistory::push_at(int slot, std::span<const double> state) noexce
 
 void ObservationHistory::linear(std::span<double> lin) const noexcept {
   const std::size_t n = observed_.size();
-  std::size_t pos = 0;
+  const double* buffer = buffer_.data();
+  double* out = lin.data();
   for (int j = 0; j < taps_; ++j) {
     // j * skip_ < length_, so one wrap suffices (no division in the hot loop).
     int slot = newest_ - j * skip_;
     if (slot < 0) slot += length_;
-    for (std::size_t q = 0; q < n; ++q)
-      lin[pos++] = buffer_[static_cast<std::size_t>(slot) * n + q];
+    const double* src = buffer + static_cast<std::size_t>(slot) * n;
+    for (std::size_t q = 0; q < n; ++q) out[q] = src[q];
+    out += n;
   }
 }
 

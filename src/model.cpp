@@ -43,13 +43,21 @@ Eigen::MatrixXd Model::state_weights() const {
 void Model::predict_free(std::span<const double> state_features,
                          std::span<double> out) const noexcept {
   const Eigen::Index du = spec_.control_dim;
-  const Eigen::Index nx = spec_.state_feature_dim();
+  const Eigen::Index cols = w_.cols();
+  const Eigen::Index nx = cols - du;
+  const double* o = state_features.data();
   for (Eigen::Index r = 0; r < w_.rows(); ++r) {
-    const double* row = w_.data() + r * w_.cols() + du;
-    double acc = 0.0;
-    for (Eigen::Index j = 0; j < nx; ++j)
-      acc += row[j] * state_features[static_cast<std::size_t>(j)];
-    out[static_cast<std::size_t>(r)] = acc;
+    const double* row = w_.data() + r * cols + du;
+    // Two accumulators halve the dependency chain of the dot product.
+    double even = 0.0;
+    double odd = 0.0;
+    Eigen::Index j = 0;
+    for (; j + 1 < nx; j += 2) {
+      even += row[j] * o[j];
+      odd += row[j + 1] * o[j + 1];
+    }
+    if (j < nx) even += row[j] * o[j];
+    out[static_cast<std::size_t>(r)] = even + odd;
   }
 }
 

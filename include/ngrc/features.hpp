@@ -77,6 +77,7 @@ class FeatureBuilder {
   // Monomial m multiplies lin[index_[offset_[m]] ... index_[offset_[m+1]-1]].
   std::vector<int> index_;
   std::vector<int> offset_;
+  bool quadratic_only_ = false;  // orders == {2}: a two-operand fast path
 };
 
 /// A ring buffer of the last history_length() observed vectors, for running
