@@ -16,11 +16,15 @@ struct Context {
   std::function<int()> action;
 };
 
-/// Runs the tool; returns the process exit code (0 ok, 1 bad input or
-/// failure, 2 usage error).
+/// Runs the tool; returns the process exit code: 0 ok (a control run that
+/// diverged is a result, reported by its status, and also exits 0), 1 bad
+/// input or a failure such as rank-deficient training ("ngrc: error: ..." on
+/// `err`), 2 a bad command line (unknown flag, missing required flag).
 int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err);
 
 // One registration function per subcommand (one file each: cmd_<name>.cpp).
+// Each adds its CLI11 subcommand to `app`; the subcommand's callback sets
+// ctx.action, which run() calls after parsing, catching ngrc::InputError.
 void add_orbits_command(CLI::App& app, Context& ctx);
 void add_train_command(CLI::App& app, Context& ctx);
 void add_control_command(CLI::App& app, Context& ctx);
