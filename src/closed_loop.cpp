@@ -27,7 +27,11 @@ std::string_view to_string(RunStatus status) {
 }
 
 void ClosedLoopOptions::validate(const Plant& plant) const {
-  if (steps < 0) throw InputError(fmt::format("steps must be >= 0, got {}", steps));
+  if (steps < 0 || steps > kMaxRecordedSteps) {
+    throw InputError(
+        fmt::format("steps must be in 0..{} (a recorded run keeps every state), got {}",
+                    kMaxRecordedSteps, steps));
+  }
   if (!process_noise.empty() && static_cast<int>(process_noise.size()) != plant.state_dim()) {
     throw InputError(fmt::format("noise needs {} values (one per state component), got {}",
                                  plant.state_dim(), process_noise.size()));

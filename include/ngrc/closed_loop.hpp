@@ -43,6 +43,10 @@ enum class HistoryInit { hold, warmup };
 enum class RunStatus { ok, diverged };
 [[nodiscard]] std::string_view to_string(RunStatus status);
 
+/// The longest run ClosedLoopOptions accepts: run_closed_loop records every
+/// state, u and Y_des (about 0.5 GB for a 2-state plant at this length).
+inline constexpr int kMaxRecordedSteps = 10'000'000;
+
 struct ClosedLoopOptions {
   int steps = 150;                    ///< N: iterations 0..N are recorded
   std::vector<double> process_noise;  ///< sigma_d per state component (empty: none)
