@@ -154,13 +154,26 @@ AlphaSearchResult select_alpha(const Eigen::MatrixXd& train_features,
   const bool full_rank =
       s.size() == train_features.rows() && (s.size() == 0 || s(s.size() - 1) > tiny);
 
+  // The residual b diag(filter) c - yt, stacked over outputs q, is
+  // bc filter - y with bc = [b diag(c(:,0)); b diag(c(:,1)); ...]: one
+  // matrix-vector product per candidate, without allocation.
+  const Eigen::Index m_te = b.rows();
+  const Eigen::Index d_out = c.cols();
+  Eigen::MatrixXd bc(m_te * d_out, s.size());
+  Eigen::VectorXd y_stacked(m_te * d_out);
+  for (Eigen::Index q = 0; q < d_out; ++q) {
+    bc.middleRows(q * m_te, m_te) = b * c.col(q).asDiagonal();
+    y_stacked.segment(q * m_te, m_te) = yt.col(q);
+  }
   Eigen::VectorXd filter(s.size());
+  Eigen::VectorXd residual(m_te * d_out);
   auto rmse_at = [&](double alpha) {
     for (Eigen::Index i = 0; i < s.size(); ++i) {
       const double denom = s(i) * s(i) + alpha;
       filter(i) = (denom > 0.0 && s(i) > (alpha == 0.0 ? tiny : 0.0)) ? s(i) / denom : 0.0;
     }
-    const Eigen::MatrixXd residual = b * filter.asDiagonal() * c - yt;
+    residual.noalias() = bc * filter;
+    residual -= y_stacked;
     return std::sqrt(residual.squaredNorm() / count);
   };
 

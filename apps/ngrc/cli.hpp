@@ -28,5 +28,7 @@ int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err)
 void add_orbits_command(CLI::App& app, Context& ctx);
 void add_train_command(CLI::App& app, Context& ctx);
 void add_control_command(CLI::App& app, Context& ctx);
+void add_reproduce_command(CLI::App& app, Context& ctx);
+void add_run_command(CLI::App& app, Context& ctx);
 
 }  // namespace ngrc::cli

@@ -1,0 +1,169 @@
+// Fig. 3: one-step prediction RMSE on M_test points against M_train for
+// several noise levels sigma_d, alpha selected per trial on the test RMSE
+// (ridge.hpp, select_alpha).
+#include <fmt/format.h>
+#include <cmath>
+#include <limits>
+
+#include "ngrc/error.hpp"
+#include "ngrc/experiments.hpp"
+#include "ngrc/random.hpp"
+#include "ngrc/training_data.hpp"
+
+namespace ngrc {
+namespace {
+
+struct Fig3Trial {
+  double rmse = std::numeric_limits<double>::quiet_NaN();
+  double alpha = std::numeric_limits<double>::quiet_NaN();
+  int restarts = 0;
+};
+
+// One dataset as in training_data.hpp (same random stream), with the escape
+// test of `config.escape`: leaving the sampling region, or only diverging
+// (non-finite or beyond escape_bound). An escaped trajectory is discarded
+// whole and a new initial condition drawn.
+TrainingData generate(const Plant& plant, const FeatureSpec& spec, const Region& region,
+                      const Fig3Config& config, int m_train, const std::vector<double>& noise,
+                      Rng& rng) {
+  const int warmup = spec.history_length() - 1;
+  const int steps = warmup + m_train + config.m_test;
+  const int ds = plant.state_dim();
+  const int du = plant.control_dim();
+  TrainingData out;
+  Eigen::MatrixXd states(steps + 1, ds);
+  Eigen::MatrixXd controls(steps, du);
+  std::vector<double> x(static_cast<std::size_t>(ds));
+  std::vector<double> next(x.size());
+  std::vector<double> u(static_cast<std::size_t>(du));
+  for (;;) {
+    region.sample(rng, x);
+    bool escaped = false;
+    for (int k = 0; k < ds; ++k) states(0, k) = x[static_cast<std::size_t>(k)];
+    for (int i = 0; i < steps && !escaped; ++i) {
+      for (auto& v : u) v = rng.normal(config.sigma_u);
+      advance(plant, x, u, noise, rng, next);
+      for (int k = 0; k < du; ++k) controls(i, k) = u[static_cast<std::size_t>(k)];
+      for (int k = 0; k < ds; ++k) {
+        const double v = next[static_cast<std::size_t>(k)];
+        states(i + 1, k) = v;
+        if (!std::isfinite(v) || std::abs(v) > config.escape_bound) escaped = true;
+      }
+      if (config.escape == EscapeTest::region) escaped = escaped || !region.contains(next);
+      x.swap(next);
+    }
+    if (!escaped) break;
+    if (++out.restarts > config.max_restarts) return out;
+  }
+  out.complete = true;
+  const Dataset all = dataset_from_trajectory(spec, states, controls);
+  out.train.features = all.features.leftCols(m_train);
+  out.train.targets = all.targets.leftCols(m_train);
+  out.test.features = all.features.rightCols(config.m_test);
+  out.test.targets = all.targets.rightCols(config.m_test);
+  out.states = std::move(states);
+  out.controls = std::move(controls);
+  return out;
+}
+
+}  // namespace
+
+Fig3Result run_fig3(const Fig3Config& config, const MonteCarloOptions& mc_in) {
+  config.validate();
+  const auto plant = config.plant.make();
+  const FeatureSpec spec = config.features.resolve(*plant);
+  const AlphaSearchOptions search = config.alpha_search.options();
+  const int n_m = config.m_train_max - config.m_train_min + 1;
+  const std::size_t grid = config.sigmas.size() * static_cast<std::size_t>(n_m);
+  const int ds = plant->state_dim();
+  const int warmup = spec.history_length() - 1;
+  const Region region = plant->sampling_region();
+
+  MonteCarloOptions mc = mc_in;
+  mc.seed = config.seed;
+  mc.experiment = 3;
+  auto table = monte_carlo(
+      grid, static_cast<std::size_t>(config.trials), mc,
+      [&](std::size_t g, std::size_t, std::uint64_t seed) {
+        const double sigma = config.sigmas[g / static_cast<std::size_t>(n_m)];
+        const int m_train =
+            config.m_train_min + static_cast<int>(g % static_cast<std::size_t>(n_m));
+        const std::vector<double> noise =
+            config.noise != NoiseReading::measurement && sigma > 0.0
+                ? std::vector<double>(static_cast<std::size_t>(ds), sigma)
+                : std::vector<double>{};
+        Rng rng(derive_seed(seed, {0}));
+        TrainingData d = generate(*plant, spec, region, config, m_train, noise, rng);
+        Fig3Trial trial;
+        trial.restarts = d.restarts;
+        if (!d.complete) return trial;
+        Dataset train = std::move(d.train);
+        Dataset test = std::move(d.test);
+        if (config.noise == NoiseReading::process_clean_test) {
+          // Test targets without the noise of the step they predict:
+          // F(X_i, u_i) from the (noisy) measured X_i.
+          std::vector<double> x(static_cast<std::size_t>(ds));
+          std::vector<double> next(x.size());
+          std::vector<double> u(static_cast<std::size_t>(plant->control_dim()));
+          for (int j = 0; j < test.size(); ++j) {
+            const int i = warmup + m_train + j;
+            for (int k = 0; k < ds; ++k) x[static_cast<std::size_t>(k)] = d.states(i, k);
+            for (std::size_t k = 0; k < u.size(); ++k) {
+              u[k] = d.controls(i, static_cast<Eigen::Index>(k));
+            }
+            plant->step(x, u, next);
+            for (int q = 0; q < spec.output_dim(); ++q) {
+              test.targets(q, j) =
+                  next[static_cast<std::size_t>(spec.outputs[static_cast<std::size_t>(q)])];
+            }
+          }
+        } else if (config.noise == NoiseReading::measurement && sigma > 0.0) {
+          // The map runs clean; every measured state carries N(0, sigma^2).
+          Rng meas(derive_seed(seed, {1}));
+          Eigen::MatrixXd measured = d.states;
+          for (Eigen::Index r = 0; r < measured.rows(); ++r) {
+            for (Eigen::Index k = 0; k < measured.cols(); ++k) measured(r, k) += meas.normal(sigma);
+          }
+          const Dataset all = dataset_from_trajectory(spec, measured, d.controls);
+          train.features = all.features.leftCols(m_train);
+          train.targets = all.targets.leftCols(m_train);
+          test.features = all.features.rightCols(config.m_test);
+          test.targets = all.targets.rightCols(config.m_test);
+        }
+        const AlphaSearchResult best =
+            select_alpha(train.features, train.targets, test.features, test.targets, search);
+        if (best.fit.ok()) {
+          trial.rmse = best.test_rmse;
+          trial.alpha = best.alpha;
+        }
+        return trial;
+      });
+
+  Fig3Result result;
+  result.outcome = table.outcome;
+  if (table.outcome == RunOutcome::cancelled) return result;
+  std::vector<double> rmse(static_cast<std::size_t>(config.trials));
+  std::vector<double> alpha(rmse.size());
+  for (std::size_t g = 0; g < grid; ++g) {
+    Fig3Point p;
+    p.sigma = config.sigmas[g / static_cast<std::size_t>(n_m)];
+    p.m_train = config.m_train_min + static_cast<int>(g % static_cast<std::size_t>(n_m));
+    const auto row = table.row(g);
+    double restarts = 0.0;
+    int restarted = 0;
+    for (std::size_t t = 0; t < row.size(); ++t) {
+      rmse[t] = row[t].rmse;
+      alpha[t] = row[t].alpha;
+      restarts += row[t].restarts;
+      restarted += row[t].restarts > 0 ? 1 : 0;
+    }
+    p.rmse = summarize(rmse);
+    p.alpha = summarize(alpha);
+    p.restarts = restarts / static_cast<double>(row.size());
+    p.restarted = static_cast<double>(restarted) / static_cast<double>(row.size());
+    result.points.push_back(p);
+  }
+  return result;
+}
+
+}  // namespace ngrc
