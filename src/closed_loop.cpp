@@ -1,6 +1,7 @@
 #include "ngrc/closed_loop.hpp"
 
 #include <fmt/format.h>
+#include <algorithm>
 #include <cmath>
 
 #include "ngrc/error.hpp"
@@ -165,17 +166,27 @@ ClosedLoopResult run_closed_loop(const Plant& plant, const Model& model, Control
   result.relative_error.resize(static_cast<std::size_t>(last + 1));
   for (int i = 0; i <= last; ++i) {
     const auto des = target.at(i);
-    double err2 = 0.0;
-    double ref2 = 0.0;
+    // Both norms are scaled by the largest magnitude involved, so that a
+    // target beyond 1e154 does not overflow the squares to inf (and the ratio
+    // to NaN).
+    double scale = 0.0;
     for (int q = 0; q < d_out; ++q) {
       const double y = result.states(i, outputs[static_cast<std::size_t>(q)]);
       result.outputs(i, q) = y;
       result.desired(i, q) = des[static_cast<std::size_t>(q)];
-      err2 += (y - des[static_cast<std::size_t>(q)]) * (y - des[static_cast<std::size_t>(q)]);
-      ref2 += des[static_cast<std::size_t>(q)] * des[static_cast<std::size_t>(q)];
+      scale = std::max({scale, std::abs(y - des[static_cast<std::size_t>(q)]),
+                        std::abs(des[static_cast<std::size_t>(q)])});
+    }
+    double err2 = 0.0;
+    double ref2 = 0.0;
+    for (int q = 0; q < d_out && scale > 0.0; ++q) {
+      const double e = (result.outputs(i, q) - result.desired(i, q)) / scale;
+      const double d = result.desired(i, q) / scale;
+      err2 += e * e;
+      ref2 += d * d;
     }
     result.relative_error[static_cast<std::size_t>(i)] =
-        ref2 > 0.0 ? std::sqrt(err2 / ref2) : std::sqrt(err2);
+        ref2 > 0.0 ? std::sqrt(err2 / ref2) : scale * std::sqrt(err2);
   }
   return result;
 }
