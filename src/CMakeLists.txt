@@ -8,6 +8,7 @@ target_include_directories(ngrc PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(ngrc PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE fmt::fmt tomlplusplus::tomlplusplus TBB::tbb)
-target_compile_definitions(ngrc PRIVATE
-  NGRC_VERSION="${PROJECT_VERSION}" NGRC_GIT_HASH="${NGRC_GIT_HASH}")
+# Only io.cpp sees the version and hash, so a new commit recompiles one file.
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/io.cpp PROPERTIES COMPILE_DEFINITIONS
+  "NGRC_VERSION=\"${PROJECT_VERSION}\";NGRC_GIT_HASH=\"${NGRC_GIT_HASH}\"")
 target_compile_options(ngrc PRIVATE -Wall -Wextra -Wpedantic)
