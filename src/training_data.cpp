@@ -28,6 +28,9 @@ void TrainingDataOptions::validate(const Plant& plant) const {
       throw InputError(fmt::format("training: noise sigma must be finite and >= 0, got {}", s));
     }
   }
+  if (!(escape_bound > 0.0)) {
+    throw InputError(fmt::format("training: escape_bound must be > 0, got {}", escape_bound));
+  }
   if (max_restarts < 0) {
     throw InputError(fmt::format("training: max_restarts must be >= 0, got {}", max_restarts));
   }
@@ -108,10 +111,11 @@ TrainingData generate_training_data(const Plant& plant, const FeatureSpec& spec,
       advance(plant, x, u, options.noise_sigma, rng, next);
       for (int k = 0; k < du; ++k) controls(i, k) = u[static_cast<std::size_t>(k)];
       for (int k = 0; k < ds; ++k) {
-        states(i + 1, k) = next[static_cast<std::size_t>(k)];
-        if (!std::isfinite(next[static_cast<std::size_t>(k)])) escaped = true;
+        const double v = next[static_cast<std::size_t>(k)];
+        states(i + 1, k) = v;
+        if (!std::isfinite(v) || std::abs(v) > options.escape_bound) escaped = true;
       }
-      escaped = escaped || !region.contains(next);
+      if (options.escape == EscapeTest::region) escaped = escaped || !region.contains(next);
       x.swap(next);
     }
     if (!escaped) break;

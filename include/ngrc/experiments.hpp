@@ -151,12 +151,8 @@ enum class NoiseReading {
 /// Throws InputError for an unknown name.
 void parse_enum(std::string_view text, NoiseReading& out);
 
-/// When a Fig. 3 data trajectory counts as escaped (and is discarded whole,
-/// with a new initial condition drawn).
-enum class EscapeTest {
-  diverge,  ///< the state is non-finite or beyond escape_bound in some component
-  region,   ///< the state leaves the trapping region (or diverges)
-};
+// EscapeTest (when a Fig. 3 data trajectory is discarded) is defined in
+// training_data.hpp.
 [[nodiscard]] std::string_view to_string(EscapeTest test);
 /// Throws InputError for an unknown name.
 void parse_enum(std::string_view text, EscapeTest& out);

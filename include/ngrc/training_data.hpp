@@ -5,8 +5,9 @@
 //  - the map is iterated with a random perturbation u_i ~ N(0, sigma_u^2) on
 //    every control input, and optional process noise d_i ~ N(0, sigma_d^2) on
 //    every state component;
-//  - if the state leaves the region (or becomes non-finite), the whole
-//    dataset is discarded and a new initial condition is drawn;
+//  - if the state leaves the region (EscapeTest::region, the default) or
+//    diverges (non-finite or beyond escape_bound), the whole dataset is
+//    discarded and a new initial condition is drawn;
 //  - the samples (O_total,i, Y_{i+1}) are split into the first M_train
 //    (training) and the next M_test (test) ones.
 //
@@ -23,12 +24,21 @@
 
 namespace ngrc {
 
+/// When a training trajectory counts as escaped (and is discarded whole, with
+/// a new initial condition drawn).
+enum class EscapeTest {
+  diverge,  ///< the state is non-finite or beyond escape_bound in some component
+  region,   ///< the state leaves the sampling region (or diverges)
+};
+
 struct TrainingDataOptions {
-  int train_points = 10;            ///< M_train
-  int test_points = 0;              ///< M_test
-  double sigma_u = 0.1;             ///< standard deviation of the training perturbation u
-  std::vector<double> noise_sigma;  ///< process noise per state component (empty: none)
-  int max_restarts = 100000;        ///< give up after this many escapes
+  int train_points = 10;                   ///< M_train
+  int test_points = 0;                     ///< M_test
+  double sigma_u = 0.1;                    ///< standard deviation of the training perturbation u
+  std::vector<double> noise_sigma;         ///< process noise per state component (empty: none)
+  int max_restarts = 100000;               ///< give up after this many escapes
+  EscapeTest escape = EscapeTest::region;  ///< the paper's rule: leaving the region
+  double escape_bound = 1e3;               ///< |X_k| beyond this always counts as escaped
   /// Throws InputError naming the field; `plant` checks noise_sigma's size.
   void validate(const Plant& plant) const;
 };

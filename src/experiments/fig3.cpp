@@ -19,51 +19,18 @@ struct Fig3Trial {
   int restarts = 0;
 };
 
-// One dataset as in training_data.hpp (same random stream), with the escape
-// test of `config.escape`: leaving the sampling region, or only diverging
-// (non-finite or beyond escape_bound). An escaped trajectory is discarded
-// whole and a new initial condition drawn.
-TrainingData generate(const Plant& plant, const FeatureSpec& spec, const Region& region,
-                      const Fig3Config& config, int m_train, const std::vector<double>& noise,
-                      Rng& rng) {
-  const int warmup = spec.history_length() - 1;
-  const int steps = warmup + m_train + config.m_test;
-  const int ds = plant.state_dim();
-  const int du = plant.control_dim();
-  TrainingData out;
-  Eigen::MatrixXd states(steps + 1, ds);
-  Eigen::MatrixXd controls(steps, du);
-  std::vector<double> x(static_cast<std::size_t>(ds));
-  std::vector<double> next(x.size());
-  std::vector<double> u(static_cast<std::size_t>(du));
-  for (;;) {
-    region.sample(rng, x);
-    bool escaped = false;
-    for (int k = 0; k < ds; ++k) states(0, k) = x[static_cast<std::size_t>(k)];
-    for (int i = 0; i < steps && !escaped; ++i) {
-      for (auto& v : u) v = rng.normal(config.sigma_u);
-      advance(plant, x, u, noise, rng, next);
-      for (int k = 0; k < du; ++k) controls(i, k) = u[static_cast<std::size_t>(k)];
-      for (int k = 0; k < ds; ++k) {
-        const double v = next[static_cast<std::size_t>(k)];
-        states(i + 1, k) = v;
-        if (!std::isfinite(v) || std::abs(v) > config.escape_bound) escaped = true;
-      }
-      if (config.escape == EscapeTest::region) escaped = escaped || !region.contains(next);
-      x.swap(next);
-    }
-    if (!escaped) break;
-    if (++out.restarts > config.max_restarts) return out;
-  }
-  out.complete = true;
-  const Dataset all = dataset_from_trajectory(spec, states, controls);
-  out.train.features = all.features.leftCols(m_train);
-  out.train.targets = all.targets.leftCols(m_train);
-  out.test.features = all.features.rightCols(config.m_test);
-  out.test.targets = all.targets.rightCols(config.m_test);
-  out.states = std::move(states);
-  out.controls = std::move(controls);
-  return out;
+// One dataset (training_data.hpp) with Fig. 3's escape rule and restart cap.
+TrainingData generate(const Plant& plant, const FeatureSpec& spec, const Fig3Config& config,
+                      int m_train, const std::vector<double>& noise, Rng& rng) {
+  TrainingDataOptions options;
+  options.train_points = m_train;
+  options.test_points = config.m_test;
+  options.sigma_u = config.sigma_u;
+  options.noise_sigma = noise;
+  options.max_restarts = config.max_restarts;
+  options.escape = config.escape;
+  options.escape_bound = config.escape_bound;
+  return generate_training_data(plant, spec, options, rng);
 }
 
 }  // namespace
@@ -77,7 +44,6 @@ Fig3Result run_fig3(const Fig3Config& config, const MonteCarloOptions& mc_in) {
   const std::size_t grid = config.sigmas.size() * static_cast<std::size_t>(n_m);
   const int ds = plant->state_dim();
   const int warmup = spec.history_length() - 1;
-  const Region region = plant->sampling_region();
 
   MonteCarloOptions mc = mc_in;
   mc.seed = config.seed;
@@ -93,7 +59,7 @@ Fig3Result run_fig3(const Fig3Config& config, const MonteCarloOptions& mc_in) {
                 ? std::vector<double>(static_cast<std::size_t>(ds), sigma)
                 : std::vector<double>{};
         Rng rng(derive_seed(seed, {0}));
-        TrainingData d = generate(*plant, spec, region, config, m_train, noise, rng);
+        TrainingData d = generate(*plant, spec, config, m_train, noise, rng);
         Fig3Trial trial;
         trial.restarts = d.restarts;
         if (!d.complete) return trial;
