@@ -7,6 +7,7 @@
 #include <iosfwd>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace ngrc {
 
@@ -26,6 +27,13 @@ void write_file_atomically(const std::filesystem::path& path,
 /// Parses a finite double from the whole of `text`; throws InputError with
 /// `what` (e.g. "--gain") and the text if it is malformed, NaN or inf.
 [[nodiscard]] double parse_finite_double(std::string_view text, std::string_view what);
+
+/// The pieces of `text` between occurrences of `sep` (an empty text gives one
+/// empty piece).
+[[nodiscard]] std::vector<std::string_view> split(std::string_view text, char sep);
+
+/// `text` without leading and trailing spaces, tabs and carriage returns.
+[[nodiscard]] std::string_view trim(std::string_view text);
 
 /// The version string and git hash compiled into the library.
 [[nodiscard]] std::string_view version();
