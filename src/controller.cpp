@@ -19,7 +19,7 @@ Controller::Controller(const Model& model, Eigen::MatrixXd gain, ControllerOptio
   if (!k_.allFinite()) throw InputError("gain K must be finite");
   const Eigen::MatrixXd wu = model.control_weights();
   const Eigen::JacobiSVD<Eigen::MatrixXd> svd(wu, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  const Eigen::VectorXd s = svd.singularValues();
+  const Eigen::VectorXd& s = svd.singularValues();
   const double smax = s(0);
   const double smin = s(s.size() - 1);
   condition_ = smin > 0.0 ? smax / smin : std::numeric_limits<double>::infinity();

@@ -64,7 +64,7 @@ std::string trajectory_csv(const Plant& plant, const Model& model, const ClosedL
   std::vector<std::string> header{"iteration"};
   header.insert(header.end(), state_names.begin(), state_names.end());
   // The control columns carry the feature names of u (u, or u1, u2, ...).
-  const auto features = model.feature_names();
+  const auto& features = model.feature_names();
   for (int k = 0; k < spec.control_dim; ++k)
     header.push_back(features[static_cast<std::size_t>(k)]);
   for (int q : spec.outputs) header.push_back(state_names[static_cast<std::size_t>(q)] + "_des");
