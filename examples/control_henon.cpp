@@ -39,8 +39,8 @@ int main() {
   // 4. Run 150 iterations.
   ngrc::ClosedLoopOptions loop;
   loop.steps = 150;
-  const ngrc::ClosedLoopResult run = ngrc::run_closed_loop(
-      *plant, model, controller, target, std::span(x0.data(), x0.size()), loop);
+  const ngrc::ClosedLoopResult run = ngrc::run_closed_loop(*plant, model, controller, target,
+                                                           std::span(x0.data(), x0.size()), loop);
 
   const auto first = run.first_below(0.01);
   std::printf("status %s, relative error < 1%% first at iteration %d (Eq. 10 predicts 48)\n",
