@@ -30,15 +30,6 @@ Model paper_spec_model(double w_u) {
   return make_model(FeatureSpec{}, w);
 }
 
-void expect_input_error(const std::function<void()>& f, const std::string& fragment) {
-  try {
-    f();
-    ADD_FAILURE() << "expected InputError mentioning " << fragment;
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
-  }
-}
-
 // ---- error paths ----------------------------------------------------------------
 
 TEST(ControllerErrors, GainMustBeSquareOfTheOutputDimensionAndFinite) {

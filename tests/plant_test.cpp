@@ -3,10 +3,12 @@
 #include "ngrc/plant.hpp"
 
 #include <gtest/gtest.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <stdexcept>
+#include "test_helpers.hpp"
 
 #include "ngrc/error.hpp"
 #include "ngrc/plants/henon.hpp"
@@ -14,15 +16,6 @@
 namespace {
 
 using ngrc::InputError;
-
-void expect_input_error(const std::function<void()>& f, const std::string& fragment) {
-  try {
-    f();
-    ADD_FAILURE() << "expected InputError mentioning " << fragment;
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
-  }
-}
 
 TEST(PlantRegistry, ListsThePlantsSorted) {
   const auto names = ngrc::plant_names();

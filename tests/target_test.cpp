@@ -22,15 +22,6 @@ using ngrc::InputError;
 
 const ngrc::HenonMap kHenon({}, false);
 
-void expect_input_error(const std::function<void()>& f, const std::string& fragment) {
-  try {
-    f();
-    ADD_FAILURE() << "expected InputError mentioning " << fragment;
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
-  }
-}
-
 class TargetFiles : public testing::Test {
  protected:
   void SetUp() override {

@@ -2,7 +2,12 @@
 #pragma once
 
 #include <gtest/gtest.h>
+
+#include <functional>
+#include <string>
+
 #include <Eigen/Core>
+#include "ngrc/error.hpp"
 
 /// Element-wise |a - b| <= tol, with a readable failure message.
 #define EXPECT_EIGEN_NEAR(a, b, tol)                                                    \
@@ -15,3 +20,13 @@
                                                                 << ngrc_b_ << "\ngot\n" \
                                                                 << ngrc_a_;             \
   } while (0)
+
+/// Expects `f` to throw ngrc::InputError whose message contains `fragment`.
+inline void expect_input_error(const std::function<void()>& f, const std::string& fragment) {
+  try {
+    f();
+    ADD_FAILURE() << "expected InputError mentioning " << fragment;
+  } catch (const ngrc::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+  }
+}
