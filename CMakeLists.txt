@@ -49,8 +49,9 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/.git/HEAD)
   endif()
 endif()
 
+include(GNUInstallDirs)
 add_subdirectory(src)
-add_subdirectory(apps/ngrc)
+add_subdirectory(apps)
 
 if(NGRC_BUILD_TESTS)
   enable_testing()
@@ -63,14 +64,19 @@ if(NGRC_BUILD_EXAMPLES)
   add_subdirectory(examples)
 endif()
 
-include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
-install(TARGETS ngrc EXPORT ngrcTargets
+# The package: find_package(ngrc) gives ngrc::core;
+# find_package(ngrc COMPONENTS experiments) adds ngrc::experiments.
+install(TARGETS ngrc_core EXPORT ngrcCoreTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(TARGETS ngrc_experiments EXPORT ngrcExperimentsTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/ngrc DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-install(EXPORT ngrcTargets NAMESPACE ngrc:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ngrc)
+install(EXPORT ngrcCoreTargets NAMESPACE ngrc:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ngrc)
+install(EXPORT ngrcExperimentsTargets NAMESPACE ngrc:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ngrc)
 configure_package_config_file(cmake/ngrcConfig.cmake.in
   ${CMAKE_CURRENT_BINARY_DIR}/ngrcConfig.cmake
   INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ngrc)

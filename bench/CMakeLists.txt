@@ -1,3 +1,3 @@
 find_package(benchmark REQUIRED)
 add_executable(ngrc_bench ngrc_bench.cpp)
-target_link_libraries(ngrc_bench PRIVATE ngrc::ngrc benchmark::benchmark)
+target_link_libraries(ngrc_bench PRIVATE ngrc::core benchmark::benchmark)

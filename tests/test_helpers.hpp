@@ -7,7 +7,7 @@
 #include <string>
 
 #include <Eigen/Core>
-#include "ngrc/error.hpp"
+#include "ngrc/core/error.hpp"
 
 /// Element-wise |a - b| <= tol, with a readable failure message.
 #define EXPECT_EIGEN_NEAR(a, b, tol)                                                    \

@@ -5,8 +5,8 @@
 #include <ostream>
 #include <string>
 
-#include "ngrc/error.hpp"
-#include "ngrc/io.hpp"
+#include "ngrc/core/error.hpp"
+#include "ngrc/core/io.hpp"
 
 namespace ngrc::cli {
 

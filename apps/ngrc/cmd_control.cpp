@@ -9,11 +9,11 @@
 
 #include "cli.hpp"
 #include "common_options.hpp"
-#include "ngrc/closed_loop.hpp"
-#include "ngrc/controller.hpp"
-#include "ngrc/io.hpp"
-#include "ngrc/random.hpp"
-#include "ngrc/target.hpp"
+#include "ngrc/core/closed_loop.hpp"
+#include "ngrc/core/controller.hpp"
+#include "ngrc/core/io.hpp"
+#include "ngrc/core/random.hpp"
+#include "ngrc/core/desired_trajectory.hpp"
 
 namespace ngrc::cli {
 

@@ -6,8 +6,8 @@
 
 #include "cli.hpp"
 #include "common_options.hpp"
-#include "ngrc/io.hpp"
-#include "ngrc/orbits.hpp"
+#include "ngrc/core/io.hpp"
+#include "ngrc/core/orbits.hpp"
 
 namespace ngrc::cli {
 

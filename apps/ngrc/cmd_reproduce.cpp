@@ -11,9 +11,9 @@
 
 #include "cli.hpp"
 #include "cmd_reproduce.hpp"
-#include "ngrc/error.hpp"
-#include "ngrc/io.hpp"
-#include "ngrc/reproduce.hpp"
+#include "ngrc/core/error.hpp"
+#include "ngrc/core/io.hpp"
+#include "paper/reproduce.hpp"
 
 namespace ngrc::cli {
 namespace {

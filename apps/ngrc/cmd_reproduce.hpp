@@ -4,7 +4,7 @@
 #include <string>
 
 #include "cli.hpp"
-#include "ngrc/reproduce.hpp"
+#include "paper/reproduce.hpp"
 
 namespace ngrc::cli {
 

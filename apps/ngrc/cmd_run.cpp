@@ -1,14 +1,14 @@
 // `ngrc run FILE.toml`: one experiment from a configuration file.
 #include "cli.hpp"
 #include "cmd_reproduce.hpp"
-#include "ngrc/experiment_config.hpp"
+#include "ngrc/experiments/experiment_config.hpp"
 
 namespace ngrc::cli {
 
 void add_run_command(CLI::App& app, Context& ctx) {
   auto* cmd = app.add_subcommand(
       "run",
-      "Run one experiment from a TOML file (see experiments/*.toml) and write its CSV, figure, "
+      "Run one experiment from a TOML file (see apps/paper/figures/*.toml) and write its CSV, figure, "
       "report.md, report.json and run.json into DIR (default ./run-<file stem>)");
   struct Args {
     std::string file;

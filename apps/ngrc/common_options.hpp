@@ -17,11 +17,11 @@
 #include <string_view>
 #include <vector>
 
-#include "ngrc/error.hpp"
-#include "ngrc/features.hpp"
-#include "ngrc/model.hpp"
-#include "ngrc/plant.hpp"
-#include "ngrc/train.hpp"
+#include "ngrc/core/error.hpp"
+#include "ngrc/core/features.hpp"
+#include "ngrc/core/model.hpp"
+#include "ngrc/core/plant.hpp"
+#include "ngrc/core/train.hpp"
 
 namespace ngrc::cli {
 

@@ -1,18 +1,20 @@
-// Everything in ngrc-control, for users who want one include.
+// The whole of ngrc::core, for users who want one include. (The Monte-Carlo
+// engine and the TOML-configured experiments are ngrc::experiments:
+// ngrc/experiments/*.hpp.)
 #pragma once
 
-#include "ngrc/closed_loop.hpp"
-#include "ngrc/controller.hpp"
-#include "ngrc/error.hpp"
-#include "ngrc/features.hpp"
-#include "ngrc/io.hpp"
-#include "ngrc/model.hpp"
-#include "ngrc/orbits.hpp"
-#include "ngrc/plant.hpp"
-#include "ngrc/plants/henon.hpp"
-#include "ngrc/random.hpp"
-#include "ngrc/region.hpp"
-#include "ngrc/ridge.hpp"
-#include "ngrc/target.hpp"
-#include "ngrc/train.hpp"
-#include "ngrc/training_data.hpp"
+#include "ngrc/core/closed_loop.hpp"
+#include "ngrc/core/controller.hpp"
+#include "ngrc/core/desired_trajectory.hpp"
+#include "ngrc/core/error.hpp"
+#include "ngrc/core/features.hpp"
+#include "ngrc/core/io.hpp"
+#include "ngrc/core/model.hpp"
+#include "ngrc/core/orbits.hpp"
+#include "ngrc/core/plant.hpp"
+#include "ngrc/core/plants/henon.hpp"
+#include "ngrc/core/random.hpp"
+#include "ngrc/core/region.hpp"
+#include "ngrc/core/ridge.hpp"
+#include "ngrc/core/train.hpp"
+#include "ngrc/core/training_data.hpp"

@@ -4,9 +4,9 @@
 #include <algorithm>
 #include <cmath>
 
-#include "ngrc/error.hpp"
-#include "ngrc/experiments.hpp"
-#include "ngrc/train.hpp"
+#include "ngrc/core/error.hpp"
+#include "ngrc/experiments/experiments.hpp"
+#include "ngrc/core/train.hpp"
 
 namespace ngrc {
 

@@ -9,9 +9,9 @@
 #include <sstream>
 #include <type_traits>
 
-#include "ngrc/error.hpp"
-#include "ngrc/experiment_config.hpp"
-#include "ngrc/io.hpp"
+#include "ngrc/core/error.hpp"
+#include "ngrc/experiments/experiment_config.hpp"
+#include "ngrc/core/io.hpp"
 
 namespace ngrc {
 namespace {

@@ -4,12 +4,12 @@
 #include <cmath>
 #include <limits>
 
-#include "ngrc/controller.hpp"
-#include "ngrc/error.hpp"
-#include "ngrc/experiments.hpp"
-#include "ngrc/random.hpp"
-#include "ngrc/target.hpp"
-#include "ngrc/train.hpp"
+#include "ngrc/core/controller.hpp"
+#include "ngrc/core/error.hpp"
+#include "ngrc/experiments/experiments.hpp"
+#include "ngrc/core/random.hpp"
+#include "ngrc/core/desired_trajectory.hpp"
+#include "ngrc/core/train.hpp"
 
 namespace ngrc {
 namespace {

@@ -2,9 +2,9 @@
 // trapping region.
 #include <fmt/format.h>
 
-#include "ngrc/error.hpp"
-#include "ngrc/experiments.hpp"
-#include "ngrc/random.hpp"
+#include "ngrc/core/error.hpp"
+#include "ngrc/experiments/experiments.hpp"
+#include "ngrc/core/random.hpp"
 
 namespace ngrc {
 

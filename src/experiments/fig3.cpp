@@ -5,10 +5,10 @@
 #include <cmath>
 #include <limits>
 
-#include "ngrc/error.hpp"
-#include "ngrc/experiments.hpp"
-#include "ngrc/random.hpp"
-#include "ngrc/training_data.hpp"
+#include "ngrc/core/error.hpp"
+#include "ngrc/experiments/experiments.hpp"
+#include "ngrc/core/random.hpp"
+#include "ngrc/core/training_data.hpp"
 
 namespace ngrc {
 namespace {

@@ -1,0 +1,2 @@
+add_subdirectory(paper)
+add_subdirectory(ngrc)

@@ -1,0 +1,120 @@
+// One closed-loop control run: the plant driven by the controller of Eq. 8
+// with the model's features, toward a desired trajectory, with optional
+// process noise d_i (Eq. 5).
+//
+// At iteration i the loop measures X_i, builds O_X,i from the delay line,
+// computes u_i (Eq. 8) with Y_des,i and Y_des,i+1, and steps the plant:
+// X_{i+1} = F(X_i, u_i) + d_i.
+//
+// Delay history (k > 1 taps): before iteration 0 the plant's past is unknown.
+//  - HistoryInit::hold (default): the delay line is filled with X_0, as if
+//    the plant had rested at X_0. This is exact when X_0 is a fixed point
+//    (the paper's P_U1 start); otherwise only O_X,0 is off and e_1 may differ
+//    from K e_0, while every later step is exact.
+//  - HistoryInit::warmup: the plant first runs (k-1)s uncontrolled steps
+//    (u = 0) from the given start to fill the line; iteration 0 is the state
+//    reached.
+//
+// Divergence: a run whose state becomes non-finite or exceeds
+// `divergence_bound` in any component ends with status diverged, and the
+// iteration at which that happened; nothing non-finite is recorded.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string_view>
+#include <vector>
+
+#include "ngrc/core/controller.hpp"
+#include "ngrc/core/features.hpp"
+#include "ngrc/core/model.hpp"
+#include "ngrc/core/plant.hpp"
+#include "ngrc/core/random.hpp"
+#include "ngrc/core/desired_trajectory.hpp"
+
+namespace ngrc {
+
+enum class HistoryInit { hold, warmup };
+[[nodiscard]] std::string_view to_string(HistoryInit init);
+[[nodiscard]] HistoryInit history_init_from_string(std::string_view name);
+
+enum class RunStatus { ok, diverged };
+[[nodiscard]] std::string_view to_string(RunStatus status);
+
+/// The longest run ClosedLoopOptions accepts: run_closed_loop records every
+/// state, u and Y_des (about 0.5 GB for a 2-state plant at this length).
+inline constexpr int kMaxRecordedSteps = 10'000'000;
+
+struct ClosedLoopOptions {
+  int steps = 150;                    ///< N: iterations 0..N are recorded
+  std::vector<double> process_noise;  ///< sigma_d per state component (empty: none)
+  double divergence_bound = 1e3;      ///< |X_k| beyond this counts as diverged
+  HistoryInit history = HistoryInit::hold;
+  int rmse_begin = 50;     ///< first iteration of the RMSE window
+  int rmse_end = 150;      ///< last iteration of the RMSE window (inclusive)
+  std::uint64_t seed = 1;  ///< seeds the process noise
+  /// Throws InputError naming the field; `plant` checks process_noise's size.
+  void validate(const Plant& plant) const;
+};
+
+struct ClosedLoopResult {
+  RunStatus status = RunStatus::ok;
+  std::optional<int> diverged_at;      ///< the iteration whose state diverged
+  Eigen::MatrixXd states;              ///< one row per recorded iteration 0..last
+  Eigen::MatrixXd controls;            ///< u_i for i = 0..last-1
+  Eigen::MatrixXd desired;             ///< Y_des,i for each recorded iteration
+  Eigen::MatrixXd outputs;             ///< Y_i for each recorded iteration
+  std::vector<double> relative_error;  ///< |Y_i - Y_des,i| / |Y_des,i| (absolute if Y_des,i = 0)
+
+  /// The first iteration i >= 1 whose relative error is below `threshold`.
+  [[nodiscard]] std::optional<int> first_below(double threshold) const;
+  /// sqrt(mean |Y_i - Y_des,i|^2) over iterations begin..end inclusive (per
+  /// output component), if the run recorded all of them.
+  [[nodiscard]] std::optional<double> rmse(int begin, int end) const;
+};
+
+/// The closed loop as a stepper with preallocated workspace: step() does the
+/// features, F_hat, the control law and the plant step, without allocation.
+class ControlLoop {
+ public:
+  /// Throws InputError if the model does not fit the plant, the target's
+  /// dimension is not the model's output dimension, or x0 has the wrong size.
+  ControlLoop(const Plant& plant, const Model& model, Controller& controller,
+              const DesiredTrajectory& target, std::span<const double> x0,
+              const ClosedLoopOptions& options);
+
+  /// Advances one iteration; returns false (and stays put) once diverged.
+  bool step() noexcept;
+
+  [[nodiscard]] long iteration() const { return i_; }
+  [[nodiscard]] std::span<const double> state() const { return x_; }
+  [[nodiscard]] std::span<const double> last_control() const { return u_; }
+  [[nodiscard]] bool diverged() const { return diverged_; }
+
+ private:
+  const Plant* plant_;
+  const Model* model_;
+  Controller* controller_;
+  const DesiredTrajectory* target_;
+  FeatureBuilder builder_;
+  ObservationHistory history_;
+  std::vector<double> sigma_;
+  double bound_;
+  Rng rng_;
+  long i_ = 0;
+  int target_row_ = 0;  // i_ mod period, kept incrementally (no division per step)
+  bool diverged_ = false;
+  std::vector<double> x_, next_, u_, y_, lin_, o_x_;
+  std::vector<int> outputs_;
+};
+
+/// Runs `options.steps` iterations from x0 and records everything.
+[[nodiscard]] ClosedLoopResult run_closed_loop(const Plant& plant, const Model& model,
+                                               Controller& controller,
+                                               const DesiredTrajectory& target,
+                                               std::span<const double> x0,
+                                               const ClosedLoopOptions& options);
+
+}  // namespace ngrc

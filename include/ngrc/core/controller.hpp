@@ -1,0 +1,62 @@
+// The feedback-linearising control law of Sarangapani (Sec. II B, Eq. 8):
+//
+//     u_i = W_u^{-1} [ Y_des,i+1 - F_hat(X_i) + K e_i ],     e_i = Y_i - Y_des,i.
+//
+// With a perfectly learned model and no noise the tracking error obeys
+// e_{i+1} = K e_i (Eq. 10), so it decays iff the eigenvalues of K lie inside
+// the unit circle.
+//
+// W_u is d_out x d_u. When it is square the law solves W_u u = r; otherwise u
+// is the least-squares (d_out > d_u) or minimum-norm (d_out < d_u) solution.
+// Both are applied through the pseudo-inverse W_u^+ computed once, at set-up,
+// from the SVD of W_u after checking that W_u is well conditioned: a W_u whose
+// smallest singular value is below `min_singular_value` (absolute) or below
+// `max_condition`^-1 relative to the largest is refused with InputError, so the
+// loop never divides by (nearly) zero.
+#pragma once
+
+#include <Eigen/Core>
+#include <span>
+#include <vector>
+
+#include "ngrc/core/model.hpp"
+
+namespace ngrc {
+
+struct ControllerOptions {
+  double min_singular_value = 1e-8;  ///< smallest usable singular value of W_u
+  double max_condition = 1e10;       ///< largest usable condition number of W_u
+};
+
+class Controller {
+ public:
+  /// `gain` is K, d_out x d_out (1 x 1 for a single output). Throws
+  /// InputError for a K of the wrong shape or with non-finite entries, and for
+  /// a W_u too small or too ill-conditioned to act through.
+  Controller(const Model& model, Eigen::MatrixXd gain, ControllerOptions options = {});
+
+  [[nodiscard]] const Eigen::MatrixXd& gain() const { return k_; }
+  [[nodiscard]] const Eigen::MatrixXd& control_pseudo_inverse() const { return pinv_; }
+  [[nodiscard]] double control_condition_number() const { return condition_; }
+
+  /// Eq. 8. `state_features` is O_X,i, `y` is Y_i, `y_des` is Y_des,i and
+  /// `y_des_next` is Y_des,i+1; writes u_i. No allocation.
+  void compute(std::span<const double> state_features, std::span<const double> y,
+               std::span<const double> y_des, std::span<const double> y_des_next,
+               std::span<double> u) noexcept;
+
+ private:
+  const Model* model_;
+  Eigen::MatrixXd k_;     // d_out x d_out
+  Eigen::MatrixXd pinv_;  // d_u x d_out
+  double condition_ = 1.0;
+  std::vector<double> f_hat_;     // scratch, d_out
+  std::vector<double> residual_;  // scratch, d_out
+};
+
+/// Parses a gain: one number ("0.9") for K = k I, or a row-major matrix with
+/// rows separated by ';' ("0.5,0.1;0,0.3"). `what` names the source in errors.
+[[nodiscard]] Eigen::MatrixXd parse_gain(std::string_view text, int output_dim,
+                                         std::string_view what);
+
+}  // namespace ngrc

@@ -1,0 +1,92 @@
+// A trained NG-RC model: the feature spec plus the output weights W, split
+// as in Eq. 14-15 into the control block W_u and the state block W_X:
+//
+//     W = [ W_u | W_X ],     Y_hat[i+1] = F_hat(X_i) + W_u u_i,
+//     F_hat(X_i) = W_X O_X,i.
+//
+// Models are saved as versioned JSON ("format": "ngrc-model", "version": 1)
+// holding the plant, the spec, the feature names, W and the training metadata.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "ngrc/core/features.hpp"
+#include "ngrc/core/plant.hpp"
+#include "ngrc/core/random.hpp"
+
+namespace ngrc {
+
+/// How a model was trained; stored with it and echoed in summaries.
+struct TrainingInfo {
+  std::string plant;              ///< registry name of the plant trained on
+  ParameterMap plant_parameters;  ///< its parameter values
+  std::uint64_t seed = 0;
+  int train_points = 0;
+  int test_points = 0;
+  double sigma_u = 0.0;
+  std::vector<double> noise_sigma;
+  double alpha = 0.0;
+  std::string alpha_mode = "fixed";  ///< "fixed" or "auto"
+  int rank = 0;
+  double condition_number = 0.0;
+  double train_rmse = 0.0;
+  std::optional<double> test_rmse;
+  int restarts = 0;
+};
+
+class Model {
+ public:
+  using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+  /// `weights` is d_out x total_dim(); throws InputError if the shape does not
+  /// match the spec or a weight is not finite.
+  Model(FeatureSpec spec, Eigen::MatrixXd weights, std::vector<std::string> feature_names,
+        TrainingInfo info);
+
+  [[nodiscard]] const FeatureSpec& spec() const { return spec_; }
+  [[nodiscard]] const RowMatrix& weights() const { return w_; }
+  [[nodiscard]] const std::vector<std::string>& feature_names() const { return names_; }
+  [[nodiscard]] const TrainingInfo& info() const { return info_; }
+  /// W_u: d_out x d_u.
+  [[nodiscard]] Eigen::MatrixXd control_weights() const;
+  /// W_X: d_out x (total_dim - d_u).
+  [[nodiscard]] Eigen::MatrixXd state_weights() const;
+
+  /// F_hat = W_X O_X (the prediction without control). No allocation.
+  void predict_free(std::span<const double> state_features, std::span<double> out) const noexcept;
+  /// Y_hat = F_hat + W_u u (Eq. 14).
+  void predict(std::span<const double> state_features, std::span<const double> u,
+               std::span<double> out) const noexcept;
+
+  /// The model with W -> W + dW, dW_jk ~ N(0, sigma^2) drawn once (Sec. VI C).
+  /// With `perturb_control_weights` false, W_u is left as learned.
+  [[nodiscard]] Model perturbed(double sigma, Rng& rng, bool perturb_control_weights) const;
+
+  /// Throws InputError if the spec does not fit `plant` (state or control
+  /// dimension), naming both.
+  void check_compatible(const Plant& plant) const;
+
+  [[nodiscard]] nlohmann::json to_json() const;
+  /// Parses a model document; `where` (a file name) prefixes every error.
+  [[nodiscard]] static Model from_json(const nlohmann::json& j, const std::string& where);
+  /// Writes atomically (temporary file, then rename).
+  void save(const std::filesystem::path& path) const;
+  /// Throws InputError naming the file (and line, for a JSON syntax error).
+  [[nodiscard]] static Model load(const std::filesystem::path& path);
+
+ private:
+  FeatureSpec spec_;
+  RowMatrix w_;
+  std::vector<std::string> names_;
+  TrainingInfo info_;
+};
+
+}  // namespace ngrc

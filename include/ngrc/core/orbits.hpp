@@ -1,0 +1,48 @@
+// Periodic orbits of the uncontrolled map (u = 0): fixed points and period-n
+// orbits, found by Newton's method on G(x) = F^n(x) - x from many starting
+// points and deduplicated.
+//
+// Order (documented and deterministic):
+//  - each orbit is rotated so that its first point has the smallest last
+//    state component (ties: the smallest first component), and its points
+//    then follow the map, x_{j+1} = F(x_j);
+//  - orbits are sorted by the first component of their first point, largest
+//    first.
+// For the Henon map at a = 1.4, b = 0.3 this gives P_U1 = (0.63135, 0.18941)
+// before P_U2 = (-1.13135, -0.33941), and the period-4 orbit in the order
+// P1 -> P2 -> P3 -> P4 of the paper's Fig. 2.
+#pragma once
+
+#include <Eigen/Core>
+#include <complex>
+#include <vector>
+
+#include "ngrc/core/plant.hpp"
+
+namespace ngrc {
+
+struct OrbitOptions {
+  int period = 1;            ///< n: the minimal period sought
+  int starts = 1024;         ///< Newton starting points (Halton points in the search box)
+  double box_margin = 0.5;   ///< the sampling region's bounding box, widened by this fraction
+  int max_iterations = 60;   ///< Newton iterations per start
+  double tolerance = 1e-13;  ///< |F^n(x) - x| accepted as converged
+  double distinct = 1e-7;    ///< points closer than this are the same
+  void validate() const;
+};
+
+struct PeriodicOrbit {
+  int period = 0;
+  Eigen::MatrixXd points;  ///< period x d_s, in map order (see the ordering above)
+  /// Eigenvalues of D(F^n) at the first point, largest modulus first.
+  std::vector<std::complex<double>> multipliers;
+  double residual = 0.0;  ///< max_j |F(x_j) - x_{j+1}|
+  [[nodiscard]] bool stable() const;
+};
+
+/// All orbits of minimal period `options.period` reached from the starting
+/// points, in the documented order.
+[[nodiscard]] std::vector<PeriodicOrbit> find_periodic_orbits(const Plant& plant,
+                                                              const OrbitOptions& options);
+
+}  // namespace ngrc

@@ -1,0 +1,194 @@
+#include "ngrc/core/closed_loop.hpp"
+
+#include <fmt/format.h>
+#include <algorithm>
+#include <cmath>
+
+#include "ngrc/core/error.hpp"
+
+namespace ngrc {
+
+std::string_view to_string(HistoryInit init) {
+  switch (init) {
+    case HistoryInit::hold: return "hold";
+    case HistoryInit::warmup: return "warmup";
+  }
+  return "unknown";
+}
+
+HistoryInit history_init_from_string(std::string_view name) {
+  if (name == "hold") return HistoryInit::hold;
+  if (name == "warmup") return HistoryInit::warmup;
+  throw InputError(
+      fmt::format("unknown history initialisation '{}' (expected hold or warmup)", name));
+}
+
+std::string_view to_string(RunStatus status) {
+  return status == RunStatus::ok ? "ok" : "diverged";
+}
+
+void ClosedLoopOptions::validate(const Plant& plant) const {
+  if (steps < 0 || steps > kMaxRecordedSteps) {
+    throw InputError(
+        fmt::format("steps must be in 0..{} (a recorded run keeps every state), got {}",
+                    kMaxRecordedSteps, steps));
+  }
+  if (!process_noise.empty() && static_cast<int>(process_noise.size()) != plant.state_dim()) {
+    throw InputError(fmt::format("noise needs {} values (one per state component), got {}",
+                                 plant.state_dim(), process_noise.size()));
+  }
+  for (double s : process_noise) {
+    if (!std::isfinite(s) || s < 0.0)
+      throw InputError(fmt::format("noise sigma must be finite and >= 0, got {}", s));
+  }
+  if (!(divergence_bound > 0.0)) {
+    throw InputError(fmt::format("divergence bound must be > 0, got {}", divergence_bound));
+  }
+  if (rmse_begin < 0 || rmse_end < rmse_begin) {
+    throw InputError(fmt::format("RMSE window {}..{} is empty or negative", rmse_begin, rmse_end));
+  }
+}
+
+std::optional<int> ClosedLoopResult::first_below(double threshold) const {
+  for (std::size_t i = 1; i < relative_error.size(); ++i) {
+    if (relative_error[i] < threshold) return static_cast<int>(i);
+  }
+  return std::nullopt;
+}
+
+std::optional<double> ClosedLoopResult::rmse(int begin, int end) const {
+  if (begin < 0 || end < begin || end >= outputs.rows()) return std::nullopt;
+  const auto rows = end - begin + 1;
+  const Eigen::MatrixXd diff = outputs.middleRows(begin, rows) - desired.middleRows(begin, rows);
+  return std::sqrt(diff.squaredNorm() / static_cast<double>(diff.size()));
+}
+
+ControlLoop::ControlLoop(const Plant& plant, const Model& model, Controller& controller,
+                         const DesiredTrajectory& target, std::span<const double> x0,
+                         const ClosedLoopOptions& options)
+    : plant_(&plant),
+      model_(&model),
+      controller_(&controller),
+      target_(&target),
+      builder_(model.spec()),
+      history_(model.spec()),
+      sigma_(options.process_noise),
+      bound_(options.divergence_bound),
+      rng_(options.seed),
+      outputs_(model.spec().outputs) {
+  options.validate(plant);
+  model.check_compatible(plant);
+  const FeatureSpec& spec = model.spec();
+  if (target.output_dim() != spec.output_dim()) {
+    throw InputError(
+        fmt::format("the target has {} component(s) per point, the model has {} output(s)",
+                    target.output_dim(), spec.output_dim()));
+  }
+  if (static_cast<int>(x0.size()) != plant.state_dim()) {
+    throw InputError(
+        fmt::format("the start state has {} value(s), plant '{}' has state dimension {}", x0.size(),
+                    plant.name(), plant.state_dim()));
+  }
+  x_.assign(x0.begin(), x0.end());
+  next_.resize(x_.size());
+  u_.assign(static_cast<std::size_t>(plant.control_dim()), 0.0);
+  y_.resize(outputs_.size());
+  lin_.resize(static_cast<std::size_t>(spec.linear_dim()));
+  o_x_.resize(static_cast<std::size_t>(spec.state_feature_dim()));
+  history_.fill(x_);
+  if (options.history == HistoryInit::warmup) {
+    for (int j = 0; j < spec.history_length() - 1; ++j) {
+      advance(plant, x_, u_, sigma_, rng_, next_);
+      x_.swap(next_);
+      history_.push(x_);
+    }
+  }
+}
+
+bool ControlLoop::step() noexcept {
+  if (diverged_) return false;
+  history_.linear(lin_);
+  builder_.state_features(lin_, o_x_);
+  for (std::size_t q = 0; q < outputs_.size(); ++q)
+    y_[q] = x_[static_cast<std::size_t>(outputs_[q])];
+  const int next_row = target_row_ + 1 == target_->period() ? 0 : target_row_ + 1;
+  controller_->compute(o_x_, y_, target_->row(target_row_), target_->row(next_row), u_);
+  if (sigma_.empty()) {
+    plant_->step(x_, u_, next_);
+  } else {
+    advance(*plant_, x_, u_, sigma_, rng_, next_);
+  }
+  for (double v : next_) {
+    if (!std::isfinite(v) || std::abs(v) > bound_) {
+      diverged_ = true;
+      return false;
+    }
+  }
+  x_.swap(next_);
+  history_.push(x_);
+  ++i_;
+  target_row_ = next_row;
+  return true;
+}
+
+ClosedLoopResult run_closed_loop(const Plant& plant, const Model& model, Controller& controller,
+                                 const DesiredTrajectory& target, std::span<const double> x0,
+                                 const ClosedLoopOptions& options) {
+  ControlLoop loop(plant, model, controller, target, x0, options);
+  const int ds = plant.state_dim();
+  const int du = plant.control_dim();
+  const int d_out = model.spec().output_dim();
+  const auto& outputs = model.spec().outputs;
+  ClosedLoopResult result;
+  Eigen::MatrixXd states(options.steps + 1, ds);
+  Eigen::MatrixXd controls(options.steps, du);
+  auto record_state = [&](int i) {
+    const auto x = loop.state();
+    for (int k = 0; k < ds; ++k) states(i, k) = x[static_cast<std::size_t>(k)];
+  };
+  record_state(0);
+  int last = 0;
+  for (int i = 0; i < options.steps; ++i) {
+    if (!loop.step()) {
+      result.status = RunStatus::diverged;
+      result.diverged_at = i + 1;
+      break;
+    }
+    const auto u = loop.last_control();
+    for (int k = 0; k < du; ++k) controls(i, k) = u[static_cast<std::size_t>(k)];
+    record_state(i + 1);
+    last = i + 1;
+  }
+  result.states = states.topRows(last + 1);
+  result.controls = controls.topRows(last);
+  result.desired.resize(last + 1, d_out);
+  result.outputs.resize(last + 1, d_out);
+  result.relative_error.resize(static_cast<std::size_t>(last + 1));
+  for (int i = 0; i <= last; ++i) {
+    const auto des = target.at(i);
+    // Both norms are scaled by the largest magnitude involved, so that a
+    // target beyond 1e154 does not overflow the squares to inf (and the ratio
+    // to NaN).
+    double scale = 0.0;
+    for (int q = 0; q < d_out; ++q) {
+      const double y = result.states(i, outputs[static_cast<std::size_t>(q)]);
+      result.outputs(i, q) = y;
+      result.desired(i, q) = des[static_cast<std::size_t>(q)];
+      scale = std::max({scale, std::abs(y - des[static_cast<std::size_t>(q)]),
+                        std::abs(des[static_cast<std::size_t>(q)])});
+    }
+    double err2 = 0.0;
+    double ref2 = 0.0;
+    for (int q = 0; q < d_out && scale > 0.0; ++q) {
+      const double e = (result.outputs(i, q) - result.desired(i, q)) / scale;
+      const double d = result.desired(i, q) / scale;
+      err2 += e * e;
+      ref2 += d * d;
+    }
+    result.relative_error[static_cast<std::size_t>(i)] =
+        ref2 > 0.0 ? std::sqrt(err2 / ref2) : scale * std::sqrt(err2);
+  }
+  return result;
+}
+
+}  // namespace ngrc

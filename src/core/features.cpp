@@ -1,0 +1,270 @@
+#include "ngrc/core/features.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <type_traits>
+
+#include "ngrc/core/error.hpp"
+
+namespace ngrc {
+namespace {
+
+// All non-decreasing index tuples of length p over [0, n), lexicographic.
+void for_each_monomial(int n, int p, const std::function<void(const std::vector<int>&)>& f) {
+  std::vector<int> idx(static_cast<std::size_t>(p), 0);
+  if (n == 0) return;
+  while (true) {
+    f(idx);
+    int pos = p - 1;
+    while (pos >= 0 && idx[static_cast<std::size_t>(pos)] == n - 1) --pos;
+    if (pos < 0) return;
+    const int v = idx[static_cast<std::size_t>(pos)] + 1;
+    for (int q = pos; q < p; ++q) idx[static_cast<std::size_t>(q)] = v;
+  }
+}
+
+long binomial(long n, long k) {
+  long r = 1;
+  for (long i = 1; i <= k; ++i) r = r * (n - k + i) / i;
+  return r;
+}
+
+std::string join_ints(const std::vector<int>& v) {
+  std::string s = "[";
+  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? "," : "") + std::to_string(v[i]);
+  return s + "]";
+}
+
+}  // namespace
+
+void FeatureSpec::validate() const {
+  auto fail = [](const std::string& msg) { throw InputError("features: " + msg); };
+  if (state_dim < 1) fail("state_dim must be >= 1, got " + std::to_string(state_dim));
+  if (control_dim < 1) fail("control_dim must be >= 1, got " + std::to_string(control_dim));
+  auto check_indices = [&](const std::vector<int>& v, const char* field) {
+    if (v.empty()) fail(std::string(field) + " must not be empty");
+    std::set<int> seen;
+    for (int i : v) {
+      if (i < 0 || i >= state_dim) {
+        fail(std::string(field) + " " + join_ints(v) + " has component " + std::to_string(i) +
+             " outside the state dimension " + std::to_string(state_dim));
+      }
+      if (!seen.insert(i).second) {
+        fail(std::string(field) + " " + join_ints(v) + " repeats component " + std::to_string(i));
+      }
+    }
+  };
+  check_indices(observed, "observed");
+  check_indices(outputs, "outputs");
+  if (taps < 1) fail("taps (k) must be >= 1, got " + std::to_string(taps));
+  if (skip < 1) fail("skip (s) must be >= 1, got " + std::to_string(skip));
+  std::set<int> seen;
+  for (int p : orders) {
+    if (p < 2 || p > 8) fail("orders " + join_ints(orders) + " must each be in 2..8");
+    if (!seen.insert(p).second)
+      fail("orders " + join_ints(orders) + " repeats " + std::to_string(p));
+  }
+  if (!std::isfinite(constant_value)) fail("constant_value must be finite");
+  // Sizes are checked in floating point first, so that huge taps or orders
+  // cannot overflow the integer arithmetic of linear_dim() and nonlinear_dim().
+  constexpr double kMaxFeatures = 100000;
+  constexpr double kMaxHistory = 1000000;
+  if (static_cast<double>(taps - 1) * static_cast<double>(skip) + 1.0 > kMaxHistory) {
+    fail("taps (k) = " + std::to_string(taps) + " with skip (s) = " + std::to_string(skip) +
+         " need a delay line longer than 1000000 observations");
+  }
+  const double lin = static_cast<double>(taps) * static_cast<double>(observed.size());
+  double features = control_dim + (constant ? 1.0 : 0.0) + lin;
+  for (int p : orders) {
+    double count = 1.0;
+    for (int i = 1; i <= p; ++i) count = count * (lin - 1.0 + i) / i;
+    features += count;
+  }
+  if (features > kMaxFeatures) fail("the feature vector would have more than 100000 entries");
+}
+
+int FeatureSpec::nonlinear_dim() const {
+  long total = 0;
+  const long n = linear_dim();
+  for (int p : orders) total += binomial(n + p - 1, p);
+  return static_cast<int>(total);
+}
+
+std::vector<std::string> FeatureSpec::feature_names(
+    const std::vector<std::string>& state_names) const {
+  std::vector<std::string> names;
+  if (control_dim == 1) {
+    names.emplace_back("u");
+  } else {
+    for (int k = 0; k < control_dim; ++k) names.push_back("u" + std::to_string(k + 1));
+  }
+  if (constant) names.emplace_back("c");
+  std::vector<std::string> lin;
+  for (int j = 0; j < taps; ++j) {
+    for (int comp : observed) {
+      std::string base = comp < static_cast<int>(state_names.size())
+                             ? state_names[static_cast<std::size_t>(comp)]
+                             : "X" + std::to_string(comp);
+      if (j > 0) base += "[-" + std::to_string(j * skip) + "]";
+      lin.push_back(base);
+    }
+  }
+  names.insert(names.end(), lin.begin(), lin.end());
+  for (int p : orders) {
+    for_each_monomial(static_cast<int>(lin.size()), p, [&](const std::vector<int>& idx) {
+      std::string name;
+      std::size_t q = 0;
+      while (q < idx.size()) {
+        std::size_t r = q;
+        while (r < idx.size() && idx[r] == idx[q]) ++r;
+        if (!name.empty()) name += "*";
+        name += lin[static_cast<std::size_t>(idx[q])];
+        if (r - q > 1) name += "^" + std::to_string(r - q);
+        q = r;
+      }
+      names.push_back(name);
+    });
+  }
+  return names;
+}
+
+void to_json(nlohmann::json& j, const FeatureSpec& spec) {
+  j = nlohmann::json{{"state_dim", spec.state_dim},
+                     {"control_dim", spec.control_dim},
+                     {"observed", spec.observed},
+                     {"outputs", spec.outputs},
+                     {"taps", spec.taps},
+                     {"skip", spec.skip},
+                     {"orders", spec.orders},
+                     {"constant", spec.constant},
+                     {"constant_value", spec.constant_value}};
+}
+
+FeatureSpec feature_spec_from_json(const nlohmann::json& j, const std::string& where) {
+  if (!j.is_object()) throw InputError(where + ": 'features' must be an object");
+  static const std::set<std::string> known{"state_dim", "control_dim", "observed",
+                                           "outputs",   "taps",        "skip",
+                                           "orders",    "constant",    "constant_value"};
+  for (const auto& [key, value] : j.items()) {
+    if (!known.contains(key)) throw InputError(where + ": unknown key 'features." + key + "'");
+  }
+  FeatureSpec spec;
+  auto get = [&](const char* key, auto& field) {
+    if (!j.contains(key)) throw InputError(where + ": missing key 'features." + key + "'");
+    auto wrong_type = [&] {
+      throw InputError(where + ": key 'features." + key +
+                       "' has the wrong type: " + j.at(key).dump());
+    };
+    // nlohmann converts 2.5 and true to an int silently; integer fields must
+    // hold JSON integers.
+    using Field = std::remove_cvref_t<decltype(field)>;
+    if constexpr (std::is_same_v<Field, int>) {
+      if (!j.at(key).is_number_integer()) wrong_type();
+    } else if constexpr (std::is_same_v<Field, std::vector<int>>) {
+      if (!j.at(key).is_array()) wrong_type();
+      for (const auto& v : j.at(key))
+        if (!v.is_number_integer()) wrong_type();
+    }
+    try {
+      j.at(key).get_to(field);
+    } catch (const nlohmann::json::exception&) {
+      wrong_type();
+    }
+  };
+  get("state_dim", spec.state_dim);
+  get("control_dim", spec.control_dim);
+  get("observed", spec.observed);
+  get("outputs", spec.outputs);
+  get("taps", spec.taps);
+  get("skip", spec.skip);
+  get("orders", spec.orders);
+  get("constant", spec.constant);
+  get("constant_value", spec.constant_value);
+  try {
+    spec.validate();
+  } catch (const InputError& e) {
+    throw InputError(where + ": " + e.what());
+  }
+  return spec;
+}
+
+FeatureBuilder::FeatureBuilder(const FeatureSpec& spec) : spec_(spec) {
+  spec_.validate();
+  offset_.push_back(0);
+  for (int p : spec_.orders) {
+    for_each_monomial(spec_.linear_dim(), p, [&](const std::vector<int>& idx) {
+      index_.insert(index_.end(), idx.begin(), idx.end());
+      offset_.push_back(static_cast<int>(index_.size()));
+    });
+  }
+  quadratic_only_ = spec_.orders == std::vector<int>{2};
+}
+
+void FeatureBuilder::state_features(std::span<const double> lin,
+                                    std::span<double> out) const noexcept {
+  const double* in = lin.data();
+  double* o = out.data();
+  if (spec_.constant) *o++ = spec_.constant_value;
+  const std::size_t n_lin = lin.size();
+  for (std::size_t j = 0; j < n_lin; ++j) o[j] = in[j];
+  o += n_lin;
+  const int* idx = index_.data();
+  const std::size_t monomials = offset_.size() - 1;
+  if (quadratic_only_) {
+    // The paper's case: every monomial is lin[a] * lin[b].
+    for (std::size_t m = 0; m < monomials; ++m) o[m] = in[idx[2 * m]] * in[idx[2 * m + 1]];
+    return;
+  }
+  const int* off = offset_.data();
+  for (std::size_t m = 0; m < monomials; ++m) {
+    double prod = in[idx[off[m]]];
+    for (int q = off[m] + 1; q < off[m + 1]; ++q) prod *= in[idx[q]];
+    o[m] = prod;
+  }
+}
+
+ObservationHistory::ObservationHistory(const FeatureSpec& spec)
+    : observed_(spec.observed),
+      taps_(spec.taps),
+      skip_(spec.skip),
+      length_(spec.history_length()),
+      buffer_(static_cast<std::size_t>(length_) * spec.observed.size(), 0.0) {}
+
+void ObservationHistory::fill(std::span<const double> state) noexcept {
+  for (int j = 0; j < length_; ++j) {
+    newest_ = j;
+    push_at(newest_, state);
+  }
+  newest_ = 0;
+}
+
+void ObservationHistory::push(std::span<const double> state) noexcept {
+  newest_ = newest_ + 1 == length_ ? 0 : newest_ + 1;
+  push_at(newest_, state);
+}
+
+void ObservationHistory::push_at(int slot, std::span<const double> state) noexcept {
+  const std::size_t n = observed_.size();
+  for (std::size_t q = 0; q < n; ++q) {
+    buffer_[static_cast<std::size_t>(slot) * n + q] = state[static_cast<std::size_t>(observed_[q])];
+  }
+}
+
+void ObservationHistory::linear(std::span<double> lin) const noexcept {
+  const std::size_t n = observed_.size();
+  const double* buffer = buffer_.data();
+  double* out = lin.data();
+  for (int j = 0; j < taps_; ++j) {
+    // j * skip_ < length_, so one wrap suffices (no division in the hot loop).
+    int slot = newest_ - j * skip_;
+    if (slot < 0) slot += length_;
+    const double* src = buffer + static_cast<std::size_t>(slot) * n;
+    for (std::size_t q = 0; q < n; ++q) out[q] = src[q];
+    out += n;
+  }
+}
+
+}  // namespace ngrc

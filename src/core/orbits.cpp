@@ -1,0 +1,181 @@
+#include "ngrc/core/orbits.hpp"
+
+#include <fmt/format.h>
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
+#include <algorithm>
+#include <cmath>
+
+#include "ngrc/core/error.hpp"
+
+namespace ngrc {
+
+void OrbitOptions::validate() const {
+  if (period < 1 || period > 64)
+    throw InputError(fmt::format("orbits: period must be in 1..64, got {}", period));
+  if (starts < 1) throw InputError(fmt::format("orbits: starts must be >= 1, got {}", starts));
+  if (max_iterations < 1)
+    throw InputError(fmt::format("orbits: max_iterations must be >= 1, got {}", max_iterations));
+  if (!(tolerance > 0.0))
+    throw InputError(fmt::format("orbits: tolerance must be > 0, got {}", tolerance));
+  if (!(distinct > 0.0))
+    throw InputError(fmt::format("orbits: distinct must be > 0, got {}", distinct));
+  if (!(box_margin >= 0.0))
+    throw InputError(fmt::format("orbits: box_margin must be >= 0, got {}", box_margin));
+}
+
+bool PeriodicOrbit::stable() const {
+  return std::all_of(multipliers.begin(), multipliers.end(),
+                     [](std::complex<double> m) { return std::abs(m) < 1.0; });
+}
+
+namespace {
+
+// The radical-inverse (van der Corput) sequence in base `base`.
+double radical_inverse(unsigned index, unsigned base) {
+  double inv = 1.0 / base;
+  double f = inv;
+  double r = 0.0;
+  while (index > 0) {
+    r += f * (index % base);
+    index /= base;
+    f *= inv;
+  }
+  return r;
+}
+
+constexpr unsigned kPrimes[] = {2, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31, 37, 41, 43, 47, 53};
+
+struct MapEval {
+  const Plant& plant;
+  int ds;
+  std::vector<double> u;
+  std::vector<double> jx, ju, next;
+
+  explicit MapEval(const Plant& p)
+      : plant(p),
+        ds(p.state_dim()),
+        u(static_cast<std::size_t>(p.control_dim()), 0.0),
+        jx(static_cast<std::size_t>(ds * ds)),
+        ju(static_cast<std::size_t>(ds * p.control_dim())),
+        next(static_cast<std::size_t>(ds)) {}
+
+  // F^n(x) and its Jacobian.
+  Eigen::VectorXd iterate(const Eigen::VectorXd& x0, int n, Eigen::MatrixXd* jac) {
+    Eigen::VectorXd x = x0;
+    if (jac) jac->setIdentity(ds, ds);
+    for (int j = 0; j < n; ++j) {
+      if (jac) {
+        plant.jacobian(std::span<const double>(x.data(), static_cast<std::size_t>(ds)), u, jx, ju);
+        const Eigen::Map<const Eigen::MatrixXd> dj(jx.data(), ds, ds);
+        *jac = dj * *jac;
+      }
+      plant.step(std::span<const double>(x.data(), static_cast<std::size_t>(ds)), u, next);
+      x = Eigen::Map<const Eigen::VectorXd>(next.data(), ds);
+    }
+    return x;
+  }
+};
+
+}  // namespace
+
+std::vector<PeriodicOrbit> find_periodic_orbits(const Plant& plant, const OrbitOptions& options) {
+  options.validate();
+  const int ds = plant.state_dim();
+  const int n = options.period;
+  const Region region = plant.sampling_region();
+  std::vector<double> lo = region.lower();
+  std::vector<double> hi = region.upper();
+  for (int k = 0; k < ds; ++k) {
+    const double w = hi[static_cast<std::size_t>(k)] - lo[static_cast<std::size_t>(k)];
+    lo[static_cast<std::size_t>(k)] -= options.box_margin * w;
+    hi[static_cast<std::size_t>(k)] += options.box_margin * w;
+  }
+  MapEval map(plant);
+  std::vector<Eigen::VectorXd> found;  // one converged point per start, before dedup
+  const Eigen::MatrixXd eye = Eigen::MatrixXd::Identity(ds, ds);
+  for (int s = 0; s < options.starts; ++s) {
+    Eigen::VectorXd x(ds);
+    for (int k = 0; k < ds; ++k) {
+      const double t = radical_inverse(static_cast<unsigned>(s + 1), kPrimes[k % 16]);
+      x(k) = lo[static_cast<std::size_t>(k)] +
+             t * (hi[static_cast<std::size_t>(k)] - lo[static_cast<std::size_t>(k)]);
+    }
+    bool converged = false;
+    Eigen::MatrixXd jac(ds, ds);
+    for (int it = 0; it < options.max_iterations; ++it) {
+      const Eigen::VectorXd g = map.iterate(x, n, &jac) - x;
+      if (!g.allFinite() || g.norm() > 1e12) break;
+      if (g.norm() <= options.tolerance * std::max(1.0, x.norm())) {
+        converged = true;
+        break;
+      }
+      const Eigen::PartialPivLU<Eigen::MatrixXd> lu(jac - eye);
+      Eigen::VectorXd dx = lu.solve(-g);
+      if (!dx.allFinite()) break;
+      x += dx;
+      if (dx.norm() <= 1e-15 * std::max(1.0, x.norm())) {
+        converged = (map.iterate(x, n, nullptr) - x).norm() <=
+                    1e3 * options.tolerance * std::max(1.0, x.norm());
+        break;
+      }
+    }
+    if (converged && x.allFinite()) found.push_back(x);
+  }
+
+  std::vector<PeriodicOrbit> orbits;
+  auto known = [&](const Eigen::VectorXd& x) {
+    for (const auto& o : orbits) {
+      for (Eigen::Index r = 0; r < o.points.rows(); ++r) {
+        if ((o.points.row(r).transpose() - x).norm() < options.distinct) return true;
+      }
+    }
+    return false;
+  };
+  for (const auto& x0 : found) {
+    if (known(x0)) continue;
+    // Build the orbit and check the minimal period.
+    Eigen::MatrixXd pts(n, ds);
+    Eigen::VectorXd x = x0;
+    bool minimal = true;
+    for (int j = 0; j < n; ++j) {
+      pts.row(j) = x.transpose();
+      x = map.iterate(x, 1, nullptr);
+      if (j + 1 < n && (x - x0).norm() < options.distinct) minimal = false;
+    }
+    if (!minimal) continue;
+    // Rotate: first point has the smallest last component (ties: first component).
+    int first = 0;
+    for (int j = 1; j < n; ++j) {
+      const double a = pts(j, ds - 1);
+      const double b = pts(first, ds - 1);
+      if (a < b || (a == b && pts(j, 0) < pts(first, 0))) first = j;
+    }
+    PeriodicOrbit orbit;
+    orbit.period = n;
+    orbit.points.resize(n, ds);
+    for (int j = 0; j < n; ++j) orbit.points.row(j) = pts.row((j + first) % n);
+    for (int j = 0; j < n; ++j) {
+      const Eigen::VectorXd next = map.iterate(orbit.points.row(j).transpose(), 1, nullptr);
+      orbit.residual =
+          std::max(orbit.residual, (next - orbit.points.row((j + 1) % n).transpose()).norm());
+    }
+    Eigen::MatrixXd jac(ds, ds);
+    (void)map.iterate(orbit.points.row(0).transpose(), n, &jac);
+    const Eigen::EigenSolver<Eigen::MatrixXd> eig(jac, false);
+    for (Eigen::Index k = 0; k < eig.eigenvalues().size(); ++k)
+      orbit.multipliers.push_back(eig.eigenvalues()(k));
+    std::sort(orbit.multipliers.begin(), orbit.multipliers.end(),
+              [](std::complex<double> a, std::complex<double> b) {
+                return std::abs(a) > std::abs(b) ||
+                       (std::abs(a) == std::abs(b) && a.real() > b.real());
+              });
+    orbits.push_back(std::move(orbit));
+  }
+  std::sort(orbits.begin(), orbits.end(), [](const PeriodicOrbit& a, const PeriodicOrbit& b) {
+    return a.points(0, 0) > b.points(0, 0);
+  });
+  return orbits;
+}
+
+}  // namespace ngrc

@@ -1,0 +1,72 @@
+#include "ngrc/core/region.hpp"
+
+#include <algorithm>
+#include <cassert>
+
+#include "ngrc/core/error.hpp"
+
+namespace ngrc {
+
+Region Region::box(std::vector<double> lower, std::vector<double> upper) {
+  if (lower.size() != upper.size() || lower.empty()) {
+    throw InputError("region: box bounds must be non-empty and of equal length");
+  }
+  for (std::size_t k = 0; k < lower.size(); ++k) {
+    if (!(lower[k] < upper[k])) {
+      throw InputError("region: box lower bound must be below the upper bound in component " +
+                       std::to_string(k));
+    }
+  }
+  Region r;
+  r.lower_ = std::move(lower);
+  r.upper_ = std::move(upper);
+  return r;
+}
+
+Region Region::polygon(std::vector<Vertex> vertices) {
+  if (vertices.size() < 3) throw InputError("region: a polygon needs at least 3 vertices");
+  Region r;
+  r.lower_ = {vertices[0].x, vertices[0].y};
+  r.upper_ = r.lower_;
+  for (const auto& v : vertices) {
+    r.lower_[0] = std::min(r.lower_[0], v.x);
+    r.lower_[1] = std::min(r.lower_[1], v.y);
+    r.upper_[0] = std::max(r.upper_[0], v.x);
+    r.upper_[1] = std::max(r.upper_[1], v.y);
+  }
+  r.vertices_ = std::move(vertices);
+  return r;
+}
+
+bool Region::contains(std::span<const double> x) const {
+  assert(static_cast<int>(x.size()) == dimension());
+  if (!is_polygon()) {
+    for (std::size_t k = 0; k < x.size(); ++k) {
+      if (!(x[k] >= lower_[k] && x[k] <= upper_[k])) return false;
+    }
+    return true;
+  }
+  // Even-odd ray casting along +x.
+  const double px = x[0];
+  const double py = x[1];
+  bool inside = false;
+  const std::size_t n = vertices_.size();
+  for (std::size_t i = 0, j = n - 1; i < n; j = i++) {
+    const Vertex& a = vertices_[i];
+    const Vertex& b = vertices_[j];
+    if ((a.y > py) != (b.y > py)) {
+      const double x_cross = a.x + (py - a.y) * (b.x - a.x) / (b.y - a.y);
+      if (px < x_cross) inside = !inside;
+    }
+  }
+  return inside;
+}
+
+void Region::sample(Rng& rng, std::span<double> out) const {
+  assert(static_cast<int>(out.size()) == dimension());
+  do {
+    for (std::size_t k = 0; k < out.size(); ++k) out[k] = rng.uniform(lower_[k], upper_[k]);
+  } while (!contains(out));
+}
+
+}  // namespace ngrc

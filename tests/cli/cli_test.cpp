@@ -1,0 +1,562 @@
+// The ngrc command line, run in-process through ngrc::cli::run: error paths
+// first (one clear message, a non-zero exit, nothing written), then the
+// paper's control tasks of Sec. VI B end to end.
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "cli.hpp"
+#include "ngrc/core/io.hpp"
+#include "test_helpers.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct CliResult {
+  int code = -1;
+  std::string out;
+  std::string err;
+};
+
+CliResult run_cli(const std::vector<std::string>& args) {
+  std::vector<const char*> argv{"ngrc"};
+  for (const auto& a : args) argv.push_back(a.c_str());
+  std::ostringstream out;
+  std::ostringstream err;
+  CliResult r;
+  r.code = ngrc::cli::run(static_cast<int>(argv.size()), argv.data(), out, err);
+  r.out = out.str();
+  r.err = err.str();
+  return r;
+}
+
+std::string slurp(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+void write_text(const fs::path& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary);
+  out << text;
+}
+
+// A fresh, uniquely named directory per test, removed afterwards.
+class CliTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    static std::atomic<int> counter{0};
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    dir_ = fs::temp_directory_path() / ("ngrc_cli_test_" + std::to_string(::getpid()) + "_" +
+                                        info->name() + "_" + std::to_string(counter++));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override {
+    std::error_code ec;
+    fs::remove_all(dir_, ec);
+  }
+  [[nodiscard]] std::string path(const std::string& name) const { return (dir_ / name).string(); }
+
+  // Expects a failure with `code` whose stderr ends in a single
+  // "ngrc: error:" line holding every one of `needles` (earlier lines may be
+  // progress, e.g. the training report), and an empty stdout.
+  static void expect_error(const CliResult& r, int code, const std::vector<std::string>& needles) {
+    EXPECT_EQ(r.code, code) << r.err;
+    const std::size_t at = r.err.find("ngrc: error: ");
+    ASSERT_NE(at, std::string::npos) << r.err;
+    EXPECT_TRUE(at == 0 || r.err[at - 1] == '\n') << r.err;
+    EXPECT_EQ(r.err.find("ngrc: error: ", at + 1), std::string::npos) << r.err;
+    const std::string message = r.err.substr(at);
+    if (code == 1) EXPECT_EQ(message.find('\n'), message.size() - 1) << r.err;
+    for (const auto& n : needles) EXPECT_NE(message.find(n), std::string::npos) << r.err;
+    EXPECT_TRUE(r.out.empty()) << r.out;
+  }
+
+  fs::path dir_;
+};
+
+// The paper's P_U1 -> P_U2 task (Fig. 4) with extra flags.
+std::vector<std::string> fig4(std::vector<std::string> extra, const std::string& gain = "0.9") {
+  std::vector<std::string> args{"control", "--target", "fixed:2", "--start",
+                                "fixed:1", "--gain",   gain};
+  args.insert(args.end(), extra.begin(), extra.end());
+  return args;
+}
+
+nlohmann::json json_of(const CliResult& r) {
+  EXPECT_EQ(r.code, 0) << r.err;
+  return nlohmann::json::parse(r.out);
+}
+
+// ---------------------------------------------------------------- errors ----
+
+TEST_F(CliTest, NoSubcommandOrUnknownSubcommandIsAUsageError) {
+  EXPECT_EQ(run_cli({}).code, 2);
+  const auto r = run_cli({"fly"});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("unknown subcommand 'fly'"), std::string::npos) << r.err;
+}
+
+TEST_F(CliTest, UnknownFlagIsAUsageErrorNamingTheFlag) {
+  const auto model = path("m.json");
+  for (const auto& args : std::vector<std::vector<std::string>>{
+           {"orbits", "--bogus", "1"},
+           {"train", "--out", model, "--bogus"},
+           {"control", "--target", "fixed:2", "--gain", "0.9", "--noize", "1e-3"}}) {
+    const auto r = run_cli(args);
+    EXPECT_EQ(r.code, 2) << args[0];
+    EXPECT_NE(r.err.find(args[0] == "control" ? "--noize" : "--bogus"), std::string::npos) << r.err;
+  }
+  EXPECT_FALSE(fs::exists(model));
+}
+
+TEST_F(CliTest, MissingRequiredFlagsAreUsageErrors) {
+  auto r = run_cli({"train"});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--out"), std::string::npos) << r.err;
+  r = run_cli({"control", "--gain", "0.9"});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--target"), std::string::npos) << r.err;
+}
+
+TEST_F(CliTest, UnknownPlantOrParameter) {
+  expect_error(run_cli({"orbits", "--plant", "lorenz"}), 1, {"--plant", "lorenz", "henon"});
+  const auto model = path("m.json");
+  expect_error(run_cli({"train", "--param", "q=1", "--out", model}), 1, {"'q'"});
+  EXPECT_FALSE(fs::exists(model));
+  expect_error(run_cli(fig4({"--param", "a"})), 1, {"--param", "'a'", "NAME=VALUE"});
+  expect_error(run_cli(fig4({"--plant", "nope"})), 1, {"--plant", "nope"});
+}
+
+TEST_F(CliTest, MalformedNumbersNameTheFlagAndValue) {
+  expect_error(run_cli({"orbits", "--period", "abc"}), 1, {"--period", "'abc'"});
+  expect_error(run_cli({"orbits", "--period", "0"}), 1, {"--period", "'0'"});
+  const auto model = path("m.json");
+  expect_error(run_cli({"train", "--points", "1x", "--out", model}), 1, {"--points", "'1x'"});
+  expect_error(run_cli({"train", "--seed", "-3", "--out", model}), 1, {"--seed", "'-3'"});
+  expect_error(run_cli({"train", "--taps", "two", "--out", model}), 1, {"--taps", "'two'"});
+  expect_error(run_cli({"train", "--outputs", "z", "--out", model}), 1, {"--outputs", "'z'"});
+  EXPECT_FALSE(fs::exists(model));
+  expect_error(run_cli({"control", "--target", "fixed:2", "--gain", "abc"}), 1,
+               {"--gain", "'abc'"});
+  expect_error(run_cli(fig4({"--steps", "1.5"})), 1, {"--steps", "'1.5'"});
+  expect_error(run_cli(fig4({"--divergence-bound", "0"})), 1, {"--divergence-bound"});
+  expect_error(run_cli(fig4({"--history", "later"})), 1, {"--history", "later"});
+}
+
+TEST_F(CliTest, NanAndInfAreRejectedWhereANumberIsNeeded) {
+  const auto model = path("m.json");
+  expect_error(run_cli({"train", "--sigma-u", "inf", "--out", model}), 1,
+               {"--sigma-u", "'inf'", "finite"});
+  expect_error(run_cli({"train", "--alpha", "nan", "--out", model}), 1, {"--alpha", "'nan'"});
+  expect_error(run_cli({"train", "--param", "a=inf", "--out", model}), 1, {"--param", "'inf'"});
+  expect_error(run_cli({"train", "--noise", "nan", "--out", model}), 1, {"--noise", "'nan'"});
+  EXPECT_FALSE(fs::exists(model));
+  expect_error(run_cli({"control", "--target", "fixed:2", "--gain", "nan"}), 1,
+               {"--gain", "'nan'"});
+  expect_error(run_cli({"control", "--target", "fixed:2", "--gain", "0.9,inf;0,1"}), 1,
+               {"--gain", "'inf'"});
+  expect_error(run_cli(fig4({"--noise", "NaN"})), 1, {"--noise", "'NaN'"});
+  expect_error(run_cli(fig4({"--model-error", "inf"})), 1, {"--model-error", "'inf'"});
+  expect_error(run_cli({"control", "--target", "seq:1,nan", "--gain", "0.9"}), 1,
+               {"--target", "nan"});
+  expect_error(run_cli({"control", "--target", "fixed:2", "--x0", "nan,0", "--gain", "0.9"}), 1,
+               {"--x0", "'nan'"});
+}
+
+TEST_F(CliTest, StartStateOfTheWrongDimension) {
+  expect_error(run_cli({"control", "--target", "fixed:2", "--x0", "1,2,3", "--gain", "0.9"}), 1,
+               {"--x0", "1,2,3", "state dimension 2"});
+  expect_error(run_cli({"control", "--target", "fixed:2", "--x0", "1", "--gain", "0.9"}), 1,
+               {"--x0"});
+  // --x0 and --start are alternatives.
+  const auto r = run_cli(fig4({"--x0", "0,0"}));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--x0"), std::string::npos) << r.err;
+}
+
+TEST_F(CliTest, NegativeSigmaOrSteps) {
+  const auto model = path("m.json");
+  expect_error(run_cli({"train", "--noise", "-0.1", "--out", model}), 1, {"--noise", "'-0.1'"});
+  expect_error(run_cli({"train", "--noise", "0.1,-1", "--out", model}), 1, {"--noise", "'-1'"});
+  expect_error(run_cli({"train", "--noise", "0.1,0.1,0.1", "--out", model}), 1,
+               {"--noise", "3 values"});
+  expect_error(run_cli({"train", "--sigma-u", "-1", "--out", model}), 1, {"--sigma-u", "'-1'"});
+  expect_error(run_cli({"train", "--alpha", "-1e-3", "--out", model}), 1, {"--alpha"});
+  expect_error(run_cli({"train", "--points", "-1", "--out", model}), 1, {"--points", "'-1'"});
+  EXPECT_FALSE(fs::exists(model));
+  expect_error(run_cli(fig4({"--noise", "-1e-3"})), 1, {"--noise", "'-1e-3'"});
+  expect_error(run_cli(fig4({"--train-noise", "-1e-3"})), 1, {"--train-noise", "'-1e-3'"});
+  expect_error(run_cli(fig4({"--model-error", "-1"})), 1, {"--model-error", "'-1'"});
+  expect_error(run_cli(fig4({"--steps", "-5"})), 1, {"--steps", "'-5'"});
+}
+
+TEST_F(CliTest, UnknownOrImpossibleTarget) {
+  expect_error(run_cli({"control", "--target", "foo:1", "--gain", "0.9"}), 1,
+               {"--target 'foo:1'", "unknown target kind"});
+  expect_error(run_cli({"control", "--target", "fixed:9", "--gain", "0.9"}), 1,
+               {"--target 'fixed:9'"});
+  expect_error(run_cli({"control", "--target", "2", "--gain", "0.9"}), 1, {"--target '2'"});
+}
+
+TEST_F(CliTest, TargetCsvUnreadableOrMalformedNamesFileAndLine) {
+  const auto missing = path("missing.csv");
+  expect_error(run_cli({"control", "--target", "file:" + missing, "--gain", "0.9"}), 1, {missing});
+  const auto bad = path("bad.csv");
+  write_text(bad, "x_des\n1.0\n0.5x\n");
+  expect_error(run_cli({"control", "--target", "file:" + bad, "--gain", "0.9"}), 1,
+               {bad + ":3", "0.5x"});
+  const auto wide = path("wide.csv");
+  write_text(wide, "1.0,2.0\n");
+  expect_error(run_cli({"control", "--target", "file:" + wide, "--gain", "0.9"}), 1, {wide + ":1"});
+}
+
+TEST_F(CliTest, ModelFileUnreadableTruncatedOrMalformedNamesTheFile) {
+  const auto missing = path("missing.json");
+  expect_error(run_cli({"control", "--model", missing, "--target", "fixed:2", "--gain", "0.9"}), 1,
+               {missing});
+  const auto model = path("m.json");
+  ASSERT_EQ(run_cli({"train", "--out", model}).code, 0);
+  const std::string text = slurp(model);
+
+  const auto truncated = path("truncated.json");
+  write_text(truncated, text.substr(0, text.size() / 2));
+  expect_error(run_cli({"control", "--model", truncated, "--target", "fixed:2", "--gain", "0.9"}),
+               1, {truncated + ":", "truncated"});
+
+  const auto garbage = path("garbage.json");
+  write_text(garbage, "{\n  \"format\": \"ngrc-model\",\n  oops\n}\n");
+  expect_error(run_cli({"control", "--model", garbage, "--target", "fixed:2", "--gain", "0.9"}), 1,
+               {garbage + ":3", "malformed"});
+
+  auto j = nlohmann::json::parse(text);
+  j["weights"][0][0] = "x";
+  const auto wrong = path("wrong.json");
+  write_text(wrong, j.dump());
+  expect_error(run_cli({"control", "--model", wrong, "--target", "fixed:2", "--gain", "0.9"}), 1,
+               {wrong, "weights[0][0]"});
+}
+
+TEST_F(CliTest, ModelWhoseFeaturesDoNotMatchThePlant) {
+  const auto model = path("m.json");
+  ASSERT_EQ(run_cli({"train", "--out", model}).code, 0);
+  expect_error(run_cli({"control", "--model", model, "--plant", "henon-mimo", "--target", "fixed:2",
+                        "--gain", "0.9"}),
+               1, {"--model " + model, "henon-mimo", "control_dim"});
+  // Training flags cannot be combined with --model.
+  const auto r = run_cli(
+      {"control", "--model", model, "--points", "20", "--target", "fixed:2", "--gain", "0.9"});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--points"), std::string::npos) << r.err;
+}
+
+TEST_F(CliTest, ControlWeightTooSmallToActThrough) {
+  for (const char* g : {"g=0", "g=1e-12"}) {
+    const auto out = path(std::string("run_") + g);
+    expect_error(run_cli(fig4({"--param", g, "--out", out})), 1, {"W_u", "too small", g});
+    EXPECT_FALSE(fs::exists(out)) << g;
+  }
+}
+
+TEST_F(CliTest, RankDeficientTrainingWritesNothingAndKeepsAnExistingFile) {
+  const auto model = path("m.json");
+  expect_error(run_cli({"train", "--points", "3", "--out", model}), 1, {"rank 3", "7 features"});
+  EXPECT_FALSE(fs::exists(model));
+  write_text(model, "previous content\n");
+  expect_error(run_cli({"train", "--points", "3", "--out", model}), 1, {"rank"});
+  EXPECT_EQ(slurp(model), "previous content\n");
+  // No temporary file is left behind either.
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir_), fs::directory_iterator()), 1);
+  // control trains the same way and fails the same way, writing nothing.
+  const auto out = path("run");
+  expect_error(run_cli(fig4({"--points", "3", "--out", out})), 1, {"rank 3"});
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST_F(CliTest, AlphaAutoNeedsTestPoints) {
+  const auto model = path("m.json");
+  expect_error(run_cli({"train", "--alpha", "auto", "--test-points", "0", "--out", model}), 1,
+               {"--alpha auto", "--test-points"});
+  EXPECT_FALSE(fs::exists(model));
+}
+
+TEST_F(CliTest, OutputIntoAMissingDirectoryFailsCleanly) {
+  const auto model = path("no/such/dir/m.json");
+  expect_error(run_cli({"train", "--out", model}), 1, {model});
+}
+
+TEST_F(CliTest, BadInputLeavesExistingControlOutputUnchanged) {
+  const auto out = path("run");
+  ASSERT_EQ(run_cli(fig4({"--steps", "10", "--out", out})).code, 0);
+  const std::string before = slurp(fs::path(out) / "summary.json");
+  expect_error(run_cli(fig4({"--steps", "-1", "--out", out})), 1, {"--steps"});
+  expect_error(run_cli({"control", "--target", "fixed:7", "--gain", "0.9", "--out", out}), 1,
+               {"--target"});
+  EXPECT_EQ(slurp(fs::path(out) / "summary.json"), before);
+  EXPECT_EQ(std::distance(fs::directory_iterator(out), fs::directory_iterator()), 2);
+}
+
+// ---------------------------------------------------------------- help ------
+
+TEST_F(CliTest, EverySubcommandHasHelp) {
+  for (const char* cmd : {"orbits", "train", "control"}) {
+    const auto r = run_cli({cmd, "--help"});
+    EXPECT_EQ(r.code, 0) << cmd;
+    EXPECT_NE(r.out.find(cmd), std::string::npos) << r.out;
+  }
+  const auto r = run_cli({"control", "--help"});
+  for (const char* flag :
+       {"--target", "--x0", "--start", "--gain", "--steps", "--noise", "--model-error", "--seed",
+        "--out", "--json", "--train-noise", "--points", "--alpha", "--model", "Exit codes"}) {
+    EXPECT_NE(r.out.find(flag), std::string::npos) << flag;
+  }
+  EXPECT_NE(run_cli({"train", "--help"}).out.find("50 with --alpha auto"), std::string::npos);
+}
+
+// ---------------------------------------------------------------- orbits ----
+
+TEST_F(CliTest, OrbitsPeriodOneGivesThePaperFixedPoints) {
+  const auto j = json_of(run_cli({"orbits", "--period", "1", "--json"}));
+  ASSERT_EQ(j["count"], 2);
+  const auto& p1 = j["orbits"][0]["points"][0];
+  const auto& p2 = j["orbits"][1]["points"][0];
+  EXPECT_NEAR(p1[0].get<double>(), 0.63135, 5e-6);
+  EXPECT_NEAR(p1[1].get<double>(), 0.18941, 5e-6);
+  EXPECT_NEAR(p2[0].get<double>(), -1.13135, 5e-6);
+  EXPECT_NEAR(p2[1].get<double>(), -0.33941, 5e-6);
+  EXPECT_FALSE(j["orbits"][0]["stable"].get<bool>());
+  EXPECT_FALSE(j["orbits"][1]["stable"].get<bool>());
+  EXPECT_EQ(j["orbits"][0]["multipliers"].size(), 2u);
+}
+
+TEST_F(CliTest, OrbitsTableAndPeriodFour) {
+  const auto r = run_cli({"orbits", "--period", "4"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("minimal period 4"), std::string::npos) << r.out;
+  const auto j = json_of(run_cli({"orbits", "--period", "4", "--json"}));
+  ASSERT_GE(j["count"].get<int>(), 1);
+  EXPECT_EQ(j["orbits"][0]["points"].size(), 4u);
+  EXPECT_LE(j["orbits"][0]["residual"].get<double>(), 1e-12);
+  // Other parameters change the orbits: a = 1.2 moves the fixed points.
+  const auto k = json_of(run_cli({"orbits", "--param", "a=1.2", "--json"}));
+  EXPECT_EQ(k["parameters"]["a"], 1.2);
+  const double x = k["orbits"][0]["points"][0][0].get<double>();
+  EXPECT_NEAR(1.0 - 1.2 * x * x + 0.3 * x, x, 1e-12);
+}
+
+// ---------------------------------------------------------------- control ---
+
+TEST_F(CliTest, FixedPointTaskWithGainPointNineTakes48Iterations) {
+  const auto j = json_of(run_cli(fig4({"--json"})));
+  EXPECT_EQ(j["status"], "ok");
+  EXPECT_TRUE(j["diverged_at"].is_null());
+  EXPECT_EQ(j["first_below_1pct"], 48);
+  const auto e = j["relative_error"].get<std::vector<double>>();
+  ASSERT_EQ(e.size(), 151u);
+  // Eq. 10: e_{i+1} = K e_i for a perfectly learned model.
+  for (std::size_t i = 0; i < e.size(); ++i)
+    EXPECT_NEAR(e[i], e[0] * std::pow(0.9, static_cast<double>(i)), 1e-11) << i;
+  EXPECT_NEAR(e[0] * 1.13135, 1.7627, 1e-4);  // |x_0 - x_U2| = 1.7627 (Sec. VI B)
+  EXPECT_TRUE(j["rmse"].is_number());
+  EXPECT_EQ(j["feature_names"],
+            (std::vector<std::string>{"u", "c", "x", "y", "x^2", "x*y", "y^2"}));
+  EXPECT_EQ(j["weights"].size(), 1u);
+  EXPECT_EQ(j["weights"][0].size(), 7u);
+  EXPECT_EQ(j["gain"][0][0], 0.9);
+  EXPECT_EQ(j["model"]["training"]["train_points"], 10);
+}
+
+TEST_F(CliTest, GainZeroReachesTheTargetInOneStep) {
+  const auto j = json_of(
+      run_cli({"control", "--target", "fixed:2", "--start", "fixed:1", "--gain", "0", "--json"}));
+  EXPECT_LE(j["relative_error"][1].get<double>(), 1e-13);
+  EXPECT_EQ(j["first_below_1pct"], 1);
+}
+
+TEST_F(CliTest, PeriodFourTaskTakes50Iterations) {
+  const auto j = json_of(
+      run_cli({"control", "--target", "orbit:4", "--x0", "-1,0", "--gain", "0.9", "--json"}));
+  EXPECT_EQ(j["first_below_1pct"], 50);
+  EXPECT_EQ(j["target"]["points"].size(), 4u);
+  const auto k =
+      json_of(run_cli({"control", "--target", "orbit:4", "--x0", "-1,0", "--gain", "0", "--json"}));
+  EXPECT_LE(k["relative_error"][1].get<double>(), 1e-12);
+}
+
+TEST_F(CliTest, ArbitraryPlusMinusOnePointFiveTakes44Iterations) {
+  const auto j = json_of(
+      run_cli({"control", "--target", "seq:-1.5,1.5", "--x0", "0,0", "--gain", "0.9", "--json"}));
+  EXPECT_EQ(j["first_below_1pct"], 44);
+  EXPECT_EQ(j["target"]["points"][0][0], -1.5);
+}
+
+TEST_F(CliTest, TargetFromCsvFileEqualsTheSameSequence) {
+  const auto csv = path("target.csv");
+  write_text(csv, "x_des\n# the two values of Fig. 7\n-1.5\n\n1.5\n");
+  const auto f = json_of(
+      run_cli({"control", "--target", "file:" + csv, "--x0", "0,0", "--gain", "0.9", "--json"}));
+  const auto s = json_of(
+      run_cli({"control", "--target", "seq:-1.5,1.5", "--x0", "0,0", "--gain", "0.9", "--json"}));
+  EXPECT_EQ(f["relative_error"], s["relative_error"]);
+  EXPECT_EQ(f["first_below_1pct"], 44);
+}
+
+TEST_F(CliTest, TrainThenControlWithTheModelReproducesTheRun) {
+  const auto model = path("m.json");
+  const auto t = run_cli({"train", "--seed", "7", "--out", model, "--json"});
+  ASSERT_EQ(t.code, 0) << t.err;
+  EXPECT_NE(t.err.find("rank 7/7"), std::string::npos) << t.err;
+  const auto report = nlohmann::json::parse(t.out);
+  EXPECT_EQ(report["training"]["rank"], 7);
+  EXPECT_EQ(report["training"]["seed"], 7);
+
+  const auto direct = json_of(run_cli(fig4({"--seed", "7", "--json"})));
+  const auto loaded = json_of(run_cli(fig4({"--seed", "7", "--model", model, "--json"})));
+  EXPECT_EQ(direct["relative_error"], loaded["relative_error"]);
+  EXPECT_EQ(direct["weights"], loaded["weights"]);
+  EXPECT_EQ(direct["first_below_1pct"], 48);
+  EXPECT_EQ(loaded["model"]["source"], model);
+
+  // A model trained on other parameters controls that plant by default.
+  const auto other = path("a12.json");
+  ASSERT_EQ(run_cli({"train", "--param", "a=1.2", "--out", other}).code, 0);
+  const auto j = json_of(run_cli(fig4({"--model", other, "--json"})));
+  EXPECT_EQ(j["plant"]["parameters"]["a"], 1.2);
+  EXPECT_EQ(j["first_below_1pct"], 48);
+}
+
+TEST_F(CliTest, OutDirectoryHoldsTrajectoryAndSummary) {
+  const auto out = path("new/run");  // created, parents included
+  const auto r = run_cli(fig4({"--out", out, "--json"}));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto summary = nlohmann::json::parse(slurp(fs::path(out) / "summary.json"));
+  EXPECT_EQ(summary, nlohmann::json::parse(r.out));
+
+  std::istringstream csv(slurp(fs::path(out) / "trajectory.csv"));
+  std::string line;
+  ASSERT_TRUE(std::getline(csv, line));
+  EXPECT_EQ(line, "iteration,x,y,u,x_des,relative_error");
+  std::vector<std::vector<std::string>> rows;
+  while (std::getline(csv, line)) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) cells.push_back(cell);
+    if (!line.empty() && line.back() == ',') cells.emplace_back();
+    rows.push_back(cells);
+  }
+  ASSERT_EQ(rows.size(), 151u);
+  const auto e = summary["relative_error"].get<std::vector<double>>();
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    ASSERT_EQ(rows[i].size(), 6u) << i;
+    EXPECT_EQ(std::stoi(rows[i][0]), static_cast<int>(i));
+    // Round-trip exact numbers.
+    EXPECT_EQ(ngrc::parse_finite_double(rows[i][5], "csv"), e[i]) << i;
+    if (i + 1 < rows.size()) {
+      EXPECT_FALSE(rows[i][3].empty()) << i;
+      (void)ngrc::parse_finite_double(rows[i][3], "u");
+    }
+  }
+  EXPECT_TRUE(rows.back()[3].empty());  // no u after the last state
+  EXPECT_EQ(ngrc::parse_finite_double(rows[0][1], "x"), summary["x0"][0].get<double>());
+  EXPECT_EQ(ngrc::parse_finite_double(rows[0][4], "x_des"),
+            summary["target"]["points"][0][0].get<double>());
+}
+
+TEST_F(CliTest, HumanSummaryGoesToStderrAndStdoutStaysEmpty) {
+  const auto r = run_cli(fig4({}));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(r.out.empty());
+  EXPECT_NE(r.err.find("iteration 48"), std::string::npos) << r.err;
+}
+
+TEST_F(CliTest, DivergedRunIsAResultNotAnError) {
+  const auto out = path("run");
+  const auto j = json_of(run_cli(fig4({"--out", out, "--json"}, "1.5")));
+  EXPECT_EQ(j["status"], "diverged");
+  ASSERT_TRUE(j["diverged_at"].is_number());
+  const int at = j["diverged_at"].get<int>();
+  EXPECT_GT(at, 1);
+  EXPECT_LT(at, 150);
+  EXPECT_EQ(j["relative_error"].size(), static_cast<std::size_t>(at));
+  EXPECT_TRUE(j["rmse"].is_null());
+  const std::string csv = slurp(fs::path(out) / "trajectory.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), at + 1);  // header + iterations 0..at-1
+  EXPECT_EQ(csv.find("nan"), std::string::npos);
+  EXPECT_EQ(csv.find("inf"), std::string::npos);
+}
+
+TEST_F(CliTest, ShortRunHasNoRmseAndNoiseAndModelErrorAreSeeded) {
+  const auto s = json_of(run_cli(fig4({"--steps", "20", "--json"})));
+  EXPECT_TRUE(s["rmse"].is_null());
+  EXPECT_EQ(s["relative_error"].size(), 21u);
+
+  const auto a =
+      json_of(run_cli(fig4({"--noise", "1e-3", "--model-error", "1e-3", "--seed", "3", "--json"})));
+  const auto b =
+      json_of(run_cli(fig4({"--noise", "1e-3", "--model-error", "1e-3", "--seed", "3", "--json"})));
+  const auto c =
+      json_of(run_cli(fig4({"--noise", "1e-3", "--model-error", "1e-3", "--seed", "4", "--json"})));
+  EXPECT_EQ(a["relative_error"], b["relative_error"]);
+  EXPECT_NE(a["relative_error"], c["relative_error"]);
+  EXPECT_NE(a["weights"], a["learned_weights"]);
+  EXPECT_EQ(a["noise_sigma"], (std::vector<double>{1e-3, 1e-3}));
+  EXPECT_EQ(a["status"], "ok");
+  // With K = 0 the tracking error is the noise, so the RMSE is at the noise
+  // level (Fig. 6, K -> 0).
+  const auto n = json_of(run_cli(fig4({"--noise", "1e-3", "--json"}, "0")));
+  EXPECT_GT(n["rmse"].get<double>(), 0.7e-3);
+  EXPECT_LT(n["rmse"].get<double>(), 1.3e-3);
+
+  // --model-error-keep-wu leaves W_u (the first weight) as learned.
+  const auto k =
+      json_of(run_cli(fig4({"--model-error", "1e-3", "--model-error-keep-wu", "--json"})));
+  EXPECT_EQ(k["weights"][0][0], k["learned_weights"][0][0]);
+  EXPECT_NE(k["weights"][0][1], k["learned_weights"][0][1]);
+}
+
+TEST_F(CliTest, TrainingAndFeatureFlagsReachTheModel) {
+  const auto model = path("m.json");
+  const auto r = run_cli({"train", "--alpha", "auto", "--noise", "1e-4", "--observe", "x", "--taps",
+                          "2", "--orders", "2,3", "--out", model, "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(slurp(model));
+  EXPECT_EQ(j["training"]["alpha_mode"], "auto");
+  EXPECT_EQ(j["training"]["test_points"], 50);
+  EXPECT_EQ(j["training"]["noise_sigma"], (std::vector<double>{1e-4, 1e-4}));
+  EXPECT_EQ(j["features"]["taps"], 2);
+  EXPECT_EQ(j["feature_names"][2], "x");
+  EXPECT_EQ(j["feature_names"][3], "x[-1]");
+
+  // Partial observation with two taps: the P_U1 -> P_U2 task still takes 48.
+  const auto p =
+      json_of(run_cli(fig4({"--observe", "x", "--taps", "2", "--points", "20", "--json"})));
+  EXPECT_EQ(p["first_below_1pct"], 48);
+}
+
+TEST_F(CliTest, MimoPlantWithMatrixGain) {
+  const auto j = json_of(run_cli({"control", "--plant", "henon-mimo", "--target", "seq:0.5,0.1",
+                                  "--x0", "0,0", "--gain", "0.5,0.2;-0.1,0.3", "--json"}));
+  EXPECT_EQ(j["status"], "ok");
+  EXPECT_EQ(j["feature_names"][0], "u1");
+  EXPECT_EQ(j["gain"][0][1], 0.2);
+  EXPECT_LT(j["final_relative_error"].get<double>(), 1e-10);
+  expect_error(
+      run_cli({"control", "--plant", "henon-mimo", "--target", "seq:0.5,0.1", "--gain", "0.5,0.2"}),
+      1, {"--gain", "square"});
+}
+
+}  // namespace

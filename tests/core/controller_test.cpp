@@ -1,0 +1,204 @@
+// The control law of Eq. 8, u_i = W_u^+ [Y_des,i+1 - F_hat(X_i) + K e_i].
+#include "ngrc/core/controller.hpp"
+
+#include <gtest/gtest.h>
+#include <Eigen/Dense>
+#include <array>
+#include <cmath>
+
+#include "ngrc/core/error.hpp"
+#include "ngrc/core/model.hpp"
+#include "ngrc/core/plants/henon.hpp"
+#include "ngrc/core/train.hpp"
+#include "test_helpers.hpp"
+
+namespace {
+
+using ngrc::Controller;
+using ngrc::FeatureSpec;
+using ngrc::InputError;
+using ngrc::Model;
+
+Model make_model(const FeatureSpec& spec, const Eigen::MatrixXd& w) {
+  return Model(spec, w, spec.feature_names({"x", "y"}), {});
+}
+
+// The paper's spec with weights W = [w_u | W_X].
+Model paper_spec_model(double w_u) {
+  Eigen::RowVectorXd w(7);
+  w << w_u, 1.0, 0.0, 1.0, -1.4, 0.0, 0.0;
+  return make_model(FeatureSpec{}, w);
+}
+
+// ---- error paths ----------------------------------------------------------------
+
+TEST(ControllerErrors, GainMustBeSquareOfTheOutputDimensionAndFinite) {
+  const Model m = paper_spec_model(1.0);
+  expect_input_error([&] { Controller c(m, Eigen::MatrixXd::Identity(2, 2)); },
+                     "gain K must be 1 x 1 for 1 output(s), got 2 x 2");
+  expect_input_error([&] { Controller c(m, Eigen::MatrixXd(1, 2)); }, "got 1 x 2");
+  expect_input_error([&] { Controller c(m, Eigen::MatrixXd::Constant(1, 1, std::nan(""))); },
+                     "gain K must be finite");
+}
+
+TEST(ControllerErrors, ZeroControlWeightIsRefusedAtSetUp) {
+  // A model whose W_u is exactly zero: u cannot act.
+  const Model m = paper_spec_model(0.0);
+  expect_input_error([&] { Controller c(m, Eigen::MatrixXd::Zero(1, 1)); },
+                     "too small to act through");
+}
+
+TEST(ControllerErrors, TinyOrIllConditionedControlWeightsAreRefused) {
+  expect_input_error([&] { Controller c(paper_spec_model(1e-9), Eigen::MatrixXd::Zero(1, 1)); },
+                     "too small to act through");
+  EXPECT_NO_THROW(Controller(paper_spec_model(1e-7), Eigen::MatrixXd::Zero(1, 1)));
+  // Two controls, two outputs, W_u = diag(1, 1e-11): condition 1e11 > 1e10.
+  FeatureSpec spec;
+  spec.control_dim = 2;
+  spec.outputs = {0, 1};
+  Eigen::MatrixXd w = Eigen::MatrixXd::Zero(2, spec.total_dim());
+  w(0, 0) = 1.0;
+  w(1, 1) = 1e-11;
+  expect_input_error([&] { Controller c(make_model(spec, w), Eigen::MatrixXd::Zero(2, 2)); },
+                     "condition number");
+  // Options move the limits.
+  ngrc::ControllerOptions loose;
+  loose.min_singular_value = 1e-12;
+  loose.max_condition = 1e12;
+  EXPECT_NO_THROW(Controller(make_model(spec, w), Eigen::MatrixXd::Zero(2, 2), loose));
+}
+
+TEST(ControllerErrors, PlantWithoutControlGainLearnsAnUnusableWu) {
+  // g = 0: u does not enter the plant, the fit gives W_u at rounding level,
+  // and the controller refuses it instead of dividing by ~1e-16.
+  const auto plant = ngrc::make_plant("henon", {{"g", 0.0}});
+  const auto r = ngrc::train_model(*plant, {});
+  ASSERT_TRUE(r.ok()) << r.brief_report();
+  EXPECT_LT(std::abs(r.model->control_weights()(0, 0)), 1e-12);
+  expect_input_error([&] { Controller c(*r.model, Eigen::MatrixXd::Zero(1, 1)); },
+                     "too small to act through");
+}
+
+// ---- the law ---------------------------------------------------------------------------
+
+TEST(Controller, ScalarLawIsEq8) {
+  // W = [2 | 0.5, -1, 3, 0.25, 0, 1]: W_u = 2.
+  Eigen::RowVectorXd w(7);
+  w << 2.0, 0.5, -1.0, 3.0, 0.25, 0.0, 1.0;
+  const Model m = make_model(FeatureSpec{}, w);
+  Controller c(m, Eigen::MatrixXd::Constant(1, 1, 0.7));
+  EXPECT_DOUBLE_EQ(c.control_pseudo_inverse()(0, 0), 0.5);
+  EXPECT_DOUBLE_EQ(c.control_condition_number(), 1.0);
+  const double x = 0.3;
+  const double y = -0.2;
+  const std::array<double, 6> o_x{1.0, x, y, x * x, x * y, y * y};
+  const double f_hat = 0.5 - 1.0 * x + 3.0 * y + 0.25 * x * x + 1.0 * y * y;
+  const std::array<double, 1> y_now{x};
+  const std::array<double, 1> des{0.1};
+  const std::array<double, 1> des_next{-0.4};
+  std::array<double, 1> u{};
+  c.compute(o_x, y_now, des, des_next, u);
+  EXPECT_NEAR(u[0], (-0.4 - f_hat + 0.7 * (x - 0.1)) / 2.0, 1e-15);
+  // The model then predicts exactly Y_des,i+1 + K e_i.
+  std::array<double, 1> y_hat{};
+  m.predict(o_x, u, y_hat);
+  EXPECT_NEAR(y_hat[0], -0.4 + 0.7 * (x - 0.1), 1e-15);
+}
+
+TEST(Controller, SquareMimoLawSolvesWu) {
+  FeatureSpec spec;
+  spec.control_dim = 2;
+  spec.outputs = {0, 1};
+  Eigen::MatrixXd w = Eigen::MatrixXd::Zero(2, spec.total_dim());
+  w.leftCols(2) << 1.0, 2.0, 0.5, -1.0;  // W_u, det = -2
+  w(0, 2) = 0.3;                         // a constant in F_hat
+  w(1, 3) = -0.7;                        // and an x term
+  const Model m = make_model(spec, w);
+  Eigen::Matrix2d k;
+  k << 0.5, 0.2, -0.1, 0.3;
+  Controller c(m, k);
+  const Eigen::Matrix2d wu = w.leftCols(2);
+  EXPECT_EIGEN_NEAR(c.control_pseudo_inverse(), wu.inverse(), 1e-15);
+  std::vector<double> o_x(static_cast<std::size_t>(spec.state_feature_dim()), 0.0);
+  o_x[0] = 1.0;
+  o_x[1] = 0.4;  // x
+  const std::array<double, 2> y{0.4, 0.1};
+  const std::array<double, 2> des{0.0, 0.2};
+  const std::array<double, 2> des_next{1.0, -1.0};
+  std::array<double, 2> u{};
+  c.compute(o_x, y, des, des_next, u);
+  const Eigen::Vector2d f_hat(0.3, -0.7 * 0.4);
+  const Eigen::Vector2d e(0.4, -0.1);
+  const Eigen::Vector2d expected = wu.lu().solve(Eigen::Vector2d(1.0, -1.0) - f_hat + k * e);
+  EXPECT_NEAR(u[0], expected(0), 1e-14);
+  EXPECT_NEAR(u[1], expected(1), 1e-14);
+}
+
+TEST(Controller, MoreOutputsThanControlsIsLeastSquares) {
+  // W_u = [2; 1] (2 outputs, 1 control): u minimises |W_u u - r|, i.e.
+  // u = (W_u^T r) / (W_u^T W_u).
+  FeatureSpec spec;
+  spec.outputs = {0, 1};
+  Eigen::MatrixXd w = Eigen::MatrixXd::Zero(2, spec.total_dim());
+  w(0, 0) = 2.0;
+  w(1, 0) = 1.0;
+  const Model m = make_model(spec, w);
+  Controller c(m, Eigen::MatrixXd::Zero(2, 2));
+  std::vector<double> o_x(static_cast<std::size_t>(spec.state_feature_dim()), 0.0);
+  const std::array<double, 2> y{0.0, 0.0};
+  const std::array<double, 2> des{0.0, 0.0};
+  const std::array<double, 2> des_next{1.0, 3.0};
+  std::array<double, 1> u{};
+  c.compute(o_x, y, des, des_next, u);
+  EXPECT_NEAR(u[0], (2.0 * 1.0 + 1.0 * 3.0) / 5.0, 1e-15);
+}
+
+TEST(Controller, FewerOutputsThanControlsIsMinimumNorm) {
+  // W_u = [1, 1] (1 output, 2 controls): u = W_u^T r / 2.
+  FeatureSpec spec;
+  spec.control_dim = 2;
+  Eigen::MatrixXd w = Eigen::MatrixXd::Zero(1, spec.total_dim());
+  w(0, 0) = 1.0;
+  w(0, 1) = 1.0;
+  const Model m = make_model(spec, w);
+  Controller c(m, Eigen::MatrixXd::Zero(1, 1));
+  std::vector<double> o_x(static_cast<std::size_t>(spec.state_feature_dim()), 0.0);
+  const std::array<double, 1> zero{0.0};
+  const std::array<double, 1> des_next{3.0};
+  std::array<double, 2> u{};
+  c.compute(o_x, zero, zero, des_next, u);
+  EXPECT_NEAR(u[0], 1.5, 1e-15);
+  EXPECT_NEAR(u[1], 1.5, 1e-15);
+}
+
+// ---- parse_gain ------------------------------------------------------------------------
+
+TEST(ParseGain, ScalarIsAMultipleOfTheIdentity) {
+  EXPECT_EQ(ngrc::parse_gain("0.9", 1, "--gain"), Eigen::MatrixXd::Constant(1, 1, 0.9));
+  EXPECT_EQ(ngrc::parse_gain("0.5", 2, "--gain"), 0.5 * Eigen::MatrixXd::Identity(2, 2));
+  EXPECT_EQ(ngrc::parse_gain("-0.25", 1, "--gain")(0, 0), -0.25);
+}
+
+TEST(ParseGain, MatrixRowsAreSeparatedBySemicolons) {
+  Eigen::MatrixXd k(2, 2);
+  k << 0.5, 0.1, 0.0, 0.3;
+  EXPECT_EQ(ngrc::parse_gain("0.5,0.1;0,0.3", 2, "--gain"), k);
+}
+
+TEST(ParseGain, ErrorsNameTheSourceAndText) {
+  auto bad = [](std::string_view text, int d, const std::string& fragment) {
+    expect_input_error([&] { (void)ngrc::parse_gain(text, d, "--gain"); }, fragment);
+  };
+  bad("0.5,0.1;0", 2, "--gain: '0.5,0.1;0' is not a square matrix");
+  bad("0.5,0.1", 2, "is not a square matrix");
+  bad("0.5,0.1;0,0.3", 1, "--gain: '0.5,0.1;0,0.3' is 2 x 2, but there are 1 output(s)");
+  bad("nan", 1, "--gain: 'nan' is not a finite number");
+  bad("inf", 1, "not a finite number");
+  bad("0.5,nan;0,1", 2, "not a finite number");
+  bad("abc", 1, "--gain: 'abc' is not a number");
+  bad("", 1, "is not a number");
+  bad("0.5;", 1, "is not a number");
+  bad("0.9x", 1, "is not a number");
+}
+
+}  // namespace

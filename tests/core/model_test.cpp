@@ -1,0 +1,287 @@
+// The model (Eq. 14-15): W = [W_u | W_X], F_hat = W_X O_X, Y_hat = F_hat + W_u u,
+// saved as versioned JSON.
+#include "ngrc/core/model.hpp"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+#include <Eigen/Core>
+#include <array>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "ngrc/core/error.hpp"
+#include "ngrc/core/plants/henon.hpp"
+#include "ngrc/core/train.hpp"
+#include "test_helpers.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using ngrc::FeatureSpec;
+using ngrc::InputError;
+using ngrc::Model;
+
+const std::vector<std::string> kNames{"u", "c", "x", "y", "x^2", "x*y", "y^2"};
+
+Model henon_model() {
+  Eigen::RowVectorXd w(7);
+  w << 1.0, 1.0, 0.0, 1.0, -1.4, 0.0, 0.0;
+  ngrc::TrainingInfo info;
+  info.plant = "henon";
+  info.seed = 42;
+  info.train_points = 10;
+  info.test_rmse = 1e-16;
+  info.plant_parameters = {{"a", 1.4}, {"b", 0.3}, {"g", 1.0}};
+  return Model(FeatureSpec{}, w, kNames, info);
+}
+
+// A scratch directory removed at the end of each test.
+class ModelFiles : public testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ =
+        fs::temp_directory_path() / ("ngrc_model_test_" + std::to_string(getpid()) + "_" +
+                                     testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path write(const std::string& name, const std::string& text) {
+    const fs::path p = dir_ / name;
+    std::ofstream(p) << text;
+    return p;
+  }
+  // Expects Model::load(path) to throw an InputError whose message starts
+  // with the file name and contains `fragment`.
+  void expect_load_error(const fs::path& p, const std::string& fragment) {
+    try {
+      (void)Model::load(p);
+      ADD_FAILURE() << "expected InputError for " << p;
+    } catch (const InputError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find(p.string()), std::string::npos) << what;
+      EXPECT_NE(what.find(fragment), std::string::npos) << what;
+    }
+  }
+  std::string good_text() const { return henon_model().to_json().dump(2); }
+  nlohmann::json good_json() const { return henon_model().to_json(); }
+  fs::path dir_;
+};
+
+// ---- construction errors -----------------------------------------------------------
+
+TEST(ModelErrors, WeightsMustMatchTheSpecAndBeFinite) {
+  EXPECT_THROW(Model(FeatureSpec{}, Eigen::MatrixXd::Zero(1, 6), kNames, {}), InputError);
+  EXPECT_THROW(Model(FeatureSpec{}, Eigen::MatrixXd::Zero(2, 7), kNames, {}), InputError);
+  Eigen::MatrixXd w = Eigen::MatrixXd::Zero(1, 7);
+  w(0, 3) = std::nan("");
+  EXPECT_THROW(Model(FeatureSpec{}, w, kNames, {}), InputError);
+  EXPECT_THROW(Model(FeatureSpec{}, Eigen::MatrixXd::Zero(1, 7), {"u", "c"}, {}), InputError);
+  FeatureSpec bad;
+  bad.skip = 0;
+  EXPECT_THROW(Model(bad, Eigen::MatrixXd::Zero(1, 7), kNames, {}), InputError);
+}
+
+// ---- the split and the predictions --------------------------------------------------
+
+TEST(Model, SplitsWIntoControlAndStateBlocks) {
+  const Model m = henon_model();
+  EXPECT_EQ(m.control_weights(), Eigen::MatrixXd::Ones(1, 1));
+  Eigen::RowVectorXd wx(6);
+  wx << 1.0, 0.0, 1.0, -1.4, 0.0, 0.0;
+  EXPECT_EQ(m.state_weights(), Eigen::MatrixXd(wx));
+}
+
+TEST(Model, PredictsTheHenonMap) {
+  const Model m = henon_model();
+  const double x = 0.3;
+  const double y = -0.1;
+  const std::array<double, 6> o_x{1.0, x, y, x * x, x * y, y * y};
+  std::array<double, 1> f{};
+  m.predict_free(o_x, f);
+  EXPECT_DOUBLE_EQ(f[0], 1.0 - 1.4 * x * x + y);
+  const std::array<double, 1> u{0.05};
+  m.predict(o_x, u, f);
+  EXPECT_DOUBLE_EQ(f[0], 1.0 - 1.4 * x * x + y + 0.05);
+}
+
+TEST(Model, PerturbedAddsGaussianErrorOnceAndReproducibly) {
+  const Model m = henon_model();
+  ngrc::Rng r0(1);
+  EXPECT_THROW((void)m.perturbed(-1.0, r0, true), InputError);
+  EXPECT_THROW((void)m.perturbed(std::nan(""), r0, true), InputError);
+  EXPECT_EQ(m.perturbed(0.0, r0, true).weights(), m.weights());
+  ngrc::Rng a(5);
+  ngrc::Rng b(5);
+  const Model pa = m.perturbed(0.01, a, true);
+  const Model pb = m.perturbed(0.01, b, true);
+  EXPECT_EQ(pa.weights(), pb.weights());
+  EXPECT_NE(pa.weights(), m.weights());
+  EXPECT_LT((pa.weights() - m.weights()).cwiseAbs().maxCoeff(), 0.1);  // 10 sigma
+  ngrc::Rng c(5);
+  const Model keep_u = m.perturbed(0.01, c, false);
+  EXPECT_EQ(keep_u.control_weights(), m.control_weights());
+  EXPECT_NE(keep_u.state_weights(), m.state_weights());
+}
+
+// ---- compatibility ----------------------------------------------------------------------
+
+TEST(ModelCompatibility, MismatchesAreInputErrorsNamingBoth) {
+  const Model m = henon_model();
+  const ngrc::HenonMap henon({}, false);
+  EXPECT_NO_THROW(m.check_compatible(henon));
+  const auto mimo = ngrc::make_plant("henon-mimo");
+  try {
+    m.check_compatible(*mimo);
+    ADD_FAILURE();
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("control_dim 1"), std::string::npos) << what;
+    EXPECT_NE(what.find("'henon-mimo'"), std::string::npos) << what;
+  }
+  // Same dimensions, recorded plant differs.
+  FeatureSpec spec2;
+  spec2.control_dim = 2;
+  ngrc::TrainingInfo info;
+  info.plant = "henon";
+  const Model m2(spec2, Eigen::MatrixXd::Zero(1, 8), spec2.feature_names({"x", "y"}), info);
+  try {
+    m2.check_compatible(*mimo);
+    ADD_FAILURE();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("trained on plant 'henon', not 'henon-mimo'"),
+              std::string::npos)
+        << e.what();
+  }
+  // Feature names that do not come from the plant's state names.
+  const Model renamed(FeatureSpec{}, Eigen::MatrixXd::Zero(1, 7),
+                      {"u", "c", "p", "q", "p^2", "p*q", "q^2"}, {});
+  EXPECT_THROW(renamed.check_compatible(henon), InputError);
+}
+
+// ---- save / load ------------------------------------------------------------------------
+
+TEST_F(ModelFiles, SaveLoadRoundTripsEverything) {
+  const Model m = henon_model();
+  const fs::path p = dir_ / "model.json";
+  m.save(p);
+  const Model l = Model::load(p);
+  EXPECT_EQ(l.spec(), m.spec());
+  EXPECT_EQ(l.weights(), m.weights());
+  EXPECT_EQ(l.feature_names(), m.feature_names());
+  EXPECT_EQ(l.info().plant, "henon");
+  EXPECT_EQ(l.info().seed, 42U);
+  EXPECT_EQ(l.info().train_points, 10);
+  EXPECT_EQ(l.info().test_rmse, 1e-16);
+  EXPECT_EQ(l.info().plant_parameters, m.info().plant_parameters);
+  // Nothing but the model is left in the directory (no temporary files).
+  int files = 0;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir_)) ++files;
+  EXPECT_EQ(files, 1);
+  const auto j = nlohmann::json::parse(std::ifstream(p));
+  EXPECT_EQ(j["format"], "ngrc-model");
+  EXPECT_EQ(j["version"], 1);
+  EXPECT_EQ(j["feature_names"], kNames);
+}
+
+TEST_F(ModelFiles, WeightsSurviveTheRoundTripBitForBit) {
+  // Trained weights carry rounding noise in the last bits; they must reload
+  // exactly (shortest round-trip decimal representation).
+  const ngrc::HenonMap plant({}, false);
+  const auto r = ngrc::train_model(plant, {});
+  ASSERT_TRUE(r.ok());
+  const fs::path p = dir_ / "trained.json";
+  r.model->save(p);
+  EXPECT_EQ(Model::load(p).weights(), r.model->weights());
+}
+
+TEST_F(ModelFiles, SavingIntoAMissingDirectoryFailsCleanly) {
+  try {
+    henon_model().save(dir_ / "no" / "such" / "model.json");
+    ADD_FAILURE();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("does not exist"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(ModelFiles, UnreadableFilesNameThePath) {
+  expect_load_error(dir_ / "missing.json", "no such file");
+  expect_load_error(dir_, "is a directory");
+}
+
+TEST_F(ModelFiles, TruncatedAndMalformedJsonNameFileAndLine) {
+  const std::string text = good_text();
+  // Cut the file in the middle of the weights.
+  const auto cut = text.find("\"weights\"");
+  ASSERT_NE(cut, std::string::npos);
+  const std::string truncated = text.substr(0, cut + 20);
+  const auto lines = 1 + std::count(truncated.begin(), truncated.end(), '\n');
+  const fs::path t = write("truncated.json", truncated);
+  expect_load_error(t, t.string() + ":" + std::to_string(lines) + ": malformed JSON");
+  expect_load_error(t, "truncated");
+  // A syntax error on line 3.
+  const fs::path s =
+      write("syntax.json", "{\n  \"format\": \"ngrc-model\",\n  \"version\": 1,,\n}");
+  expect_load_error(s, s.string() + ":3: malformed JSON (syntax error)");
+  expect_load_error(write("empty.json", ""), "malformed JSON");
+  expect_load_error(write("array.json", "[1, 2]"), "must hold a JSON object");
+}
+
+TEST_F(ModelFiles, WrongFormatVersionOrKeys) {
+  auto j = good_json();
+  j["version"] = 2;
+  expect_load_error(write("v2.json", j.dump()), "unsupported model version 2");
+  j = good_json();
+  j["version"] = "1";
+  expect_load_error(write("vs.json", j.dump()), "unsupported model version");
+  j = good_json();
+  j["format"] = "something-else";
+  expect_load_error(write("fmt.json", j.dump()), "key 'format' must be \"ngrc-model\"");
+  j = good_json();
+  j.erase("weights");
+  expect_load_error(write("noweights.json", j.dump()), "missing key 'weights'");
+  j = good_json();
+  j["extra"] = true;
+  expect_load_error(write("extra.json", j.dump()), "unknown key 'extra'");
+  j = good_json();
+  j["feature_names"] = 3;
+  expect_load_error(write("names.json", j.dump()), "'feature_names' must be an array of strings");
+  j = good_json();
+  j["training"] = 5;
+  expect_load_error(write("training.json", j.dump()), "key 'training' must be an object");
+  j = good_json();
+  j["training"]["seed"] = "abc";
+  expect_load_error(write("seed.json", j.dump()), "key 'training' has a value of the wrong type");
+  j = good_json();
+  j["features"]["taps"] = 2.5;
+  expect_load_error(write("taps.json", j.dump()), "features.taps");
+}
+
+TEST_F(ModelFiles, WrongShapes) {
+  auto j = good_json();
+  j["weights"] = nlohmann::json::array();
+  expect_load_error(write("rows.json", j.dump()), "key 'weights' must be an array of 1 rows");
+  j = good_json();
+  j["weights"][0].erase(6);
+  expect_load_error(write("cols.json", j.dump()), "weights row 0 must hold 7 numbers");
+  j = good_json();
+  j["weights"][0][2] = "zero";
+  expect_load_error(write("nan.json", j.dump()), "weights[0][2] is not a number");
+  j = good_json();
+  j["feature_names"].erase(0);
+  expect_load_error(write("names6.json", j.dump()), "6 feature names for 7 features");
+  // A spec for another plant shape: the weights no longer fit it.
+  j = good_json();
+  j["features"]["orders"] = {2, 3};
+  expect_load_error(write("orders.json", j.dump()), "weights row 0 must hold 11 numbers");
+  // The weights as text: nlohmann writes 1e400 as a parse error, and "NaN"
+  // is not JSON, so non-finite weights cannot be smuggled in.
+  std::string text = good_text();
+  const auto pos = text.find("-1.4");
+  ASSERT_NE(pos, std::string::npos);
+  text.replace(pos, 4, "NaN");
+  expect_load_error(write("nantext.json", text), "malformed JSON");
+}
+
+}  // namespace

@@ -1,0 +1,316 @@
+// Ridge regression (Appendix): W = Y O^T (O O^T + alpha I)^{-1}.
+#include "ngrc/core/ridge.hpp"
+
+#include <gtest/gtest.h>
+#include <Eigen/Dense>
+#include <cmath>
+#include <limits>
+
+#include "ngrc/core/error.hpp"
+#include "ngrc/core/plants/henon.hpp"
+#include "ngrc/core/random.hpp"
+#include "ngrc/core/training_data.hpp"
+#include "test_helpers.hpp"
+
+namespace {
+
+using ngrc::FitStatus;
+using ngrc::InputError;
+
+Eigen::MatrixXd gaussian(int rows, int cols, std::uint64_t seed) {
+  ngrc::Rng rng(seed);
+  Eigen::MatrixXd m(rows, cols);
+  for (int c = 0; c < cols; ++c) {
+    for (int r = 0; r < rows; ++r) m(r, c) = rng.normal();
+  }
+  return m;
+}
+
+// The Henon map written in the paper's features u, c, x, y, x^2, xy, y^2:
+// x_{i+1} = g u + 1 + y - a x^2 (Eq. 16).
+Eigen::RowVectorXd henon_weights(double a = 1.4, double g = 1.0) {
+  Eigen::RowVectorXd w(7);
+  w << g, 1.0, 0.0, 1.0, -a, 0.0, 0.0;
+  return w;
+}
+
+ngrc::TrainingData henon_data(int train, int test, std::uint64_t seed,
+                              std::vector<double> noise = {}) {
+  const ngrc::HenonMap plant({}, false);
+  ngrc::TrainingDataOptions o;
+  o.train_points = train;
+  o.test_points = test;
+  o.noise_sigma = std::move(noise);
+  ngrc::Rng rng(seed);
+  return ngrc::generate_training_data(plant, ngrc::FeatureSpec{}, o, rng);
+}
+
+// ---- error paths ----------------------------------------------------------------
+
+TEST(RidgeErrors, AlphaMustBeFiniteAndNonNegative) {
+  const Eigen::MatrixXd o = gaussian(3, 5, 1);
+  const Eigen::MatrixXd y = gaussian(1, 5, 2);
+  for (double alpha : {-1e-12, -1.0, std::nan(""), std::numeric_limits<double>::infinity()}) {
+    try {
+      (void)ngrc::fit_ridge(o, y, alpha);
+      ADD_FAILURE() << "alpha " << alpha;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("alpha must be finite and >= 0"), std::string::npos);
+    }
+  }
+}
+
+TEST(RidgeErrors, MismatchedSampleCountsThrow) {
+  try {
+    (void)ngrc::fit_ridge(gaussian(3, 5, 1), gaussian(1, 4, 2), 0.0);
+    ADD_FAILURE();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("5 feature columns but 4 target columns"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+TEST(RidgeStatus, NoDataAndNonFiniteAreStatusesNotExceptions) {
+  EXPECT_EQ(ngrc::fit_ridge(Eigen::MatrixXd(7, 0), Eigen::MatrixXd(1, 0), 0.0).status,
+            FitStatus::no_data);
+  Eigen::MatrixXd o = gaussian(3, 5, 1);
+  Eigen::MatrixXd y = gaussian(1, 5, 2);
+  o(1, 2) = std::nan("");
+  auto fit = ngrc::fit_ridge(o, y, 0.0);
+  EXPECT_EQ(fit.status, FitStatus::non_finite);
+  EXPECT_EQ(fit.weights.size(), 0);
+  EXPECT_FALSE(fit.ok());
+  o(1, 2) = 0.0;
+  y(0, 4) = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(ngrc::fit_ridge(o, y, 1e-3).status, FitStatus::non_finite);
+}
+
+TEST(RidgeStatus, RankDeficientAtAlphaZeroGivesNoWeights) {
+  // 5 samples of 7 features: rank 5 < 7, the least-squares solution is not
+  // unique (Sec. VI A's "the number of training data points is comparable to
+  // the number of learned model parameters").
+  const auto data = henon_data(5, 0, 3);
+  const auto fit = ngrc::fit_ridge(data.train.features, data.train.targets, 0.0);
+  EXPECT_EQ(fit.status, FitStatus::rank_deficient);
+  EXPECT_EQ(fit.rank, 5);
+  EXPECT_EQ(fit.weights.size(), 0) << "no garbage weights";
+  EXPECT_TRUE(std::isinf(fit.condition_number));
+  EXPECT_EQ(fit.samples, 5);
+  EXPECT_NE(fit.brief_report().find("rank_deficient"), std::string::npos);
+  // Ridge regularisation makes the same problem well posed.
+  const auto ridge = ngrc::fit_ridge(data.train.features, data.train.targets, 1e-6);
+  EXPECT_EQ(ridge.status, FitStatus::ok);
+  EXPECT_EQ(ridge.rank, 7);
+  EXPECT_EQ(ridge.weights.cols(), 7);
+}
+
+TEST(RidgeStatus, CollinearFeaturesAreRankDeficient) {
+  // Many samples, but feature 3 is twice feature 1: rank 3 of 4.
+  Eigen::MatrixXd o = gaussian(4, 30, 5);
+  o.row(3) = 2.0 * o.row(1);
+  const auto fit = ngrc::fit_ridge(o, gaussian(2, 30, 6), 0.0);
+  EXPECT_EQ(fit.status, FitStatus::rank_deficient);
+  EXPECT_EQ(fit.rank, 3);
+  EXPECT_EQ(fit.weights.size(), 0);
+}
+
+TEST(FitStatusNames, RoundTripAndUnknownThrows) {
+  for (FitStatus s :
+       {FitStatus::ok, FitStatus::rank_deficient, FitStatus::non_finite, FitStatus::no_data}) {
+    EXPECT_EQ(ngrc::fit_status_from_string(ngrc::to_string(s)), s);
+  }
+  EXPECT_EQ(ngrc::to_string(FitStatus::rank_deficient), "rank_deficient");
+  EXPECT_THROW((void)ngrc::fit_status_from_string("singular"), InputError);
+}
+
+// ---- alpha = 0: exact recovery ------------------------------------------------
+
+TEST(Ridge, AlphaZeroRecoversTheHenonWeightsFromTenPoints) {
+  // Appendix + Sec. VI A: M_train = 10 clean points and 7 features; the Henon
+  // map lies in the span of the features, so W is exact up to rounding.
+  for (std::uint64_t seed : {1ULL, 2ULL, 3ULL, 42ULL}) {
+    const auto data = henon_data(10, 0, seed);
+    const auto fit = ngrc::fit_ridge(data.train.features, data.train.targets, 0.0);
+    ASSERT_EQ(fit.status, FitStatus::ok) << fit.brief_report();
+    EXPECT_EQ(fit.rank, 7);
+    EXPECT_EQ(fit.samples, 10);
+    EXPECT_EQ(fit.alpha, 0.0);
+    EXPECT_TRUE(std::isfinite(fit.condition_number));
+    EXPECT_GT(fit.condition_number, 1.0);
+    EXPECT_EIGEN_NEAR(fit.weights, henon_weights(), 1e-13);
+    EXPECT_LT(fit.train_rmse, 1e-14);
+    EXPECT_NE(fit.brief_report().find("ok: rank 7/7"), std::string::npos) << fit.brief_report();
+  }
+}
+
+TEST(Ridge, ConditionNumberIsTheSingularValueRatio) {
+  // O^T = U diag(100, 10, 1) V^T with orthonormal U (20 x 3) and V (3 x 3):
+  // the 2-norm condition number is kappa_2 = 100 and the rank 3. The fit
+  // reports kappa_1 of the QR factor R = Q^T A P, which has the same kappa_2;
+  // for n x n matrices kappa_2 / n <= kappa_1 <= n kappa_2.
+  const Eigen::HouseholderQR<Eigen::MatrixXd> qr_u(gaussian(20, 3, 7));
+  const Eigen::HouseholderQR<Eigen::MatrixXd> qr_v(gaussian(3, 3, 8));
+  const Eigen::MatrixXd u = qr_u.householderQ() * Eigen::MatrixXd::Identity(20, 3);
+  const Eigen::MatrixXd v = qr_v.householderQ();
+  const Eigen::Vector3d s(100.0, 10.0, 1.0);
+  const Eigen::MatrixXd ot = u * s.asDiagonal() * v.transpose();
+  const Eigen::MatrixXd w_true = gaussian(2, 3, 9);
+  const Eigen::MatrixXd y = w_true * ot.transpose();
+  const auto fit = ngrc::fit_ridge(ot.transpose(), y, 0.0);
+  ASSERT_TRUE(fit.ok());
+  EXPECT_EQ(fit.rank, 3);
+  EXPECT_GE(fit.condition_number, 100.0 / 3.0);
+  EXPECT_LE(fit.condition_number, 100.0 * 3.0);
+  EXPECT_EIGEN_NEAR(fit.weights, w_true, 1e-13);
+  // With alpha the stacked design [O^T; sqrt(alpha) I] has singular values
+  // sqrt(s^2 + alpha).
+  const auto ridge = ngrc::fit_ridge(ot.transpose(), y, 3.0);
+  ASSERT_TRUE(ridge.ok());
+  const double kappa2 = std::sqrt((1e4 + 3.0) / (1.0 + 3.0));
+  EXPECT_GE(ridge.condition_number, kappa2 / 3.0);
+  EXPECT_LE(ridge.condition_number, kappa2 * 3.0);
+}
+
+// ---- alpha > 0: the Appendix formula -------------------------------------------
+
+TEST(Ridge, PositiveAlphaMatchesTheNormalEquations) {
+  // A well-conditioned problem, solved here independently through the normal
+  // equations of the Appendix: W = Y O^T (O O^T + alpha I)^{-1}.
+  const Eigen::MatrixXd o = gaussian(7, 40, 11);
+  const Eigen::MatrixXd y = gaussian(2, 40, 12);
+  for (double alpha : {1e-8, 1e-3, 0.1, 1.0, 25.0}) {
+    const Eigen::MatrixXd gram = o * o.transpose() + alpha * Eigen::MatrixXd::Identity(7, 7);
+    const Eigen::MatrixXd expected = gram.ldlt().solve(o * y.transpose()).transpose();
+    const auto fit = ngrc::fit_ridge(o, y, alpha);
+    ASSERT_TRUE(fit.ok());
+    EXPECT_EQ(fit.alpha, alpha);
+    EXPECT_EIGEN_NEAR(fit.weights, expected, 1e-13 * expected.cwiseAbs().maxCoeff());
+    EXPECT_NEAR(fit.train_rmse, ngrc::prediction_rmse(expected, o, y), 1e-13);
+  }
+}
+
+TEST(Ridge, PositiveAlphaShrinksTheHenonWeights) {
+  // Ridge bias: the weights move away from the exact ones by O(alpha) and the
+  // norm of W decreases monotonically in alpha.
+  const auto data = henon_data(10, 0, 1);
+  double previous = std::numeric_limits<double>::infinity();
+  for (double alpha : {1e-10, 1e-6, 1e-2, 1.0}) {
+    const auto fit = ngrc::fit_ridge(data.train.features, data.train.targets, alpha);
+    ASSERT_TRUE(fit.ok());
+    EXPECT_LT(fit.weights.norm(), previous);
+    previous = fit.weights.norm();
+    EXPECT_GT((fit.weights - henon_weights()).cwiseAbs().maxCoeff(), 1e-3 * alpha);
+  }
+}
+
+TEST(PredictionRmse, IsTheRootMeanSquareOverOutputsAndSamples) {
+  const Eigen::MatrixXd w = Eigen::MatrixXd::Identity(2, 2);
+  Eigen::MatrixXd o(2, 2);
+  o << 1, 2, 3, 4;
+  Eigen::MatrixXd y(2, 2);
+  y << 1, 2, 3, 0;  // one residual of 4 among four entries: sqrt(16/4) = 2
+  EXPECT_DOUBLE_EQ(ngrc::prediction_rmse(w, o, y), 2.0);
+  EXPECT_EQ(ngrc::prediction_rmse(w, Eigen::MatrixXd(2, 0), Eigen::MatrixXd(2, 0)), 0.0);
+}
+
+// ---- select_alpha ------------------------------------------------------------------
+
+TEST(SelectAlpha, OptionsAndSizesAreValidated) {
+  const auto d = henon_data(10, 5, 1);
+  auto run = [&](const ngrc::AlphaSearchOptions& o) {
+    return ngrc::select_alpha(d.train.features, d.train.targets, d.test.features, d.test.targets,
+                              o);
+  };
+  ngrc::AlphaSearchOptions o;
+  o.alpha_max = 0.0;
+  EXPECT_THROW((void)run(o), InputError);
+  o = {};
+  o.alpha_max = std::nan("");
+  EXPECT_THROW((void)run(o), InputError);
+  o = {};
+  o.log10_alpha_min = 0.0;  // 10^0 = alpha_max
+  EXPECT_THROW((void)run(o), InputError);
+  o = {};
+  o.points_per_decade = 0;
+  EXPECT_THROW((void)run(o), InputError);
+  o = {};
+  o.refine_iterations = -1;
+  EXPECT_THROW((void)run(o), InputError);
+  EXPECT_THROW((void)ngrc::select_alpha(d.train.features, d.train.targets,
+                                        d.test.features.topRows(6), d.test.targets),
+               InputError);
+  EXPECT_THROW((void)ngrc::select_alpha(d.train.features, d.train.targets, Eigen::MatrixXd(7, 0),
+                                        Eigen::MatrixXd(1, 0)),
+               InputError);
+}
+
+TEST(SelectAlpha, CleanDataNeedNoRegularisation) {
+  // Clean Henon data: the exact weights predict the test set to rounding, so
+  // alpha = 0 (the unregularised fit) is selected, or an alpha so small that
+  // the test RMSE is at rounding level.
+  for (std::uint64_t seed : {1ULL, 2ULL, 3ULL}) {
+    const auto d = henon_data(10, 50, seed);
+    const auto r =
+        ngrc::select_alpha(d.train.features, d.train.targets, d.test.features, d.test.targets);
+    ASSERT_TRUE(r.fit.ok());
+    EXPECT_LT(r.test_rmse, 1e-13) << "alpha " << r.alpha;
+    EXPECT_EQ(r.fit.alpha, r.alpha);
+    EXPECT_TRUE(r.alpha == 0.0 || r.alpha < 1e-12) << r.alpha;
+    EXPECT_EIGEN_NEAR(r.fit.weights, henon_weights(), 1e-11);
+  }
+}
+
+TEST(SelectAlpha, NoisyDataPickAnAlphaAtLeastAsGoodAsAnyGridValue) {
+  // Fig. 3's setting: sigma_d = 1e-3 on both components, M_train = 10,
+  // M_test = 50. The selected alpha lies in [0, 1] and its held-out RMSE is no
+  // worse than that of any alpha on an independent decade grid, nor alpha = 0.
+  for (std::uint64_t seed : {4ULL, 5ULL, 6ULL}) {
+    const auto d = henon_data(10, 50, seed, {1e-3, 1e-3});
+    const auto r =
+        ngrc::select_alpha(d.train.features, d.train.targets, d.test.features, d.test.targets);
+    ASSERT_TRUE(r.fit.ok());
+    EXPECT_GE(r.alpha, 0.0);
+    EXPECT_LE(r.alpha, 1.0);
+    EXPECT_NEAR(r.test_rmse, ngrc::prediction_rmse(r.fit.weights, d.test.features, d.test.targets),
+                1e-15);
+    double best_grid = std::numeric_limits<double>::infinity();
+    for (int e = -16; e <= 0; ++e) {
+      const auto fit = ngrc::fit_ridge(d.train.features, d.train.targets, std::pow(10.0, e));
+      best_grid =
+          std::min(best_grid, ngrc::prediction_rmse(fit.weights, d.test.features, d.test.targets));
+    }
+    const auto zero = ngrc::fit_ridge(d.train.features, d.train.targets, 0.0);
+    const double at_zero = ngrc::prediction_rmse(zero.weights, d.test.features, d.test.targets);
+    EXPECT_LE(r.test_rmse, best_grid * (1 + 1e-9));
+    EXPECT_LE(r.test_rmse, at_zero * (1 + 1e-9));
+    // The noise floor: with sigma_d = 1e-3 no model predicts better than
+    // ~1e-3, and a sensible one is within a small factor of it.
+    EXPECT_GT(r.test_rmse, 3e-4);
+    EXPECT_LT(r.test_rmse, 5e-3);
+  }
+}
+
+TEST(SelectAlpha, TiesGoToTheSmallestAlpha) {
+  // Zero test features: every alpha predicts 0 on the test set, so the RMSE is
+  // the same for all of them and the least regularised candidate must win.
+  const auto d = henon_data(10, 5, 1);
+  const Eigen::MatrixXd zero_features = Eigen::MatrixXd::Zero(7, 5);
+  const auto r =
+      ngrc::select_alpha(d.train.features, d.train.targets, zero_features, d.test.targets);
+  EXPECT_EQ(r.alpha, 0.0);
+  ngrc::AlphaSearchOptions no_zero;
+  no_zero.include_zero = false;
+  const auto r2 =
+      ngrc::select_alpha(d.train.features, d.train.targets, zero_features, d.test.targets, no_zero);
+  EXPECT_DOUBLE_EQ(r2.alpha, 1e-16);
+  // A rank-deficient training set cannot use alpha = 0: the smallest grid
+  // alpha wins the tie instead.
+  const auto few = henon_data(5, 5, 1);
+  const auto r3 =
+      ngrc::select_alpha(few.train.features, few.train.targets, zero_features, few.test.targets);
+  EXPECT_DOUBLE_EQ(r3.alpha, 1e-16);
+  EXPECT_TRUE(r3.fit.ok());
+}
+
+}  // namespace
