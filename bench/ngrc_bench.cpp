@@ -46,8 +46,8 @@ void BM_ControlStep(benchmark::State& state) {
   const auto plant = ngrc::make_plant("henon");
   const ngrc::Model model = paper_model(*plant);
   ngrc::Controller controller(model, Eigen::MatrixXd::Constant(1, 1, 0.9));
-  const auto target = ngrc::parse_target("fixed:2", *plant, model.spec());
-  const Eigen::VectorXd x0 = ngrc::parse_state("fixed:1", *plant, "x0");
+  const auto target = ngrc::DesiredTrajectory::fixed_point(*plant, model.spec(), 2);
+  const Eigen::VectorXd x0 = ngrc::find_orbit(*plant, 1, 1).points.row(0).transpose();
   const ngrc::ClosedLoopOptions options;
   ngrc::ControlLoop loop(*plant, model, controller, target, std::span(x0.data(), 2), options);
   long steps = 0;

@@ -33,8 +33,8 @@ int main() {
   // 3. The controller of Eq. 8 with gain K = 0.9, the target x_des = x_U2,
   //    and the start at P_U1.
   ngrc::Controller controller(model, Eigen::MatrixXd::Constant(1, 1, 0.9));
-  const ngrc::DesiredTrajectory target = ngrc::parse_target("fixed:2", *plant, model.spec());
-  const Eigen::VectorXd x0 = ngrc::parse_state("fixed:1", *plant, "start");
+  const auto target = ngrc::DesiredTrajectory::fixed_point(*plant, model.spec(), 2);
+  const Eigen::VectorXd x0 = ngrc::find_orbit(*plant, 1, 1).points.row(0).transpose();
 
   // 4. Run 150 iterations.
   ngrc::ClosedLoopOptions loop;

@@ -8,23 +8,30 @@
 
 namespace ngrc {
 
-std::string_view to_string(HistoryInit init) {
-  switch (init) {
-    case HistoryInit::hold: return "hold";
-    case HistoryInit::warmup: return "warmup";
+void ControlMetrics::validate() const {
+  if (rmse_begin < 0 || rmse_begin > kMaxRecordedSteps) {
+    throw InputError(
+        fmt::format("rmse_begin must be in 0..{}, got {}", kMaxRecordedSteps, rmse_begin));
   }
-  return "unknown";
+  if (rmse_end < rmse_begin || rmse_end > kMaxRecordedSteps) {
+    throw InputError(fmt::format("rmse_end must be in rmse_begin ({})..{}, got {}", rmse_begin,
+                                 kMaxRecordedSteps, rmse_end));
+  }
+  if (!std::isfinite(settle_threshold) || !(settle_threshold > 0.0)) {
+    throw InputError(
+        fmt::format("settle_threshold must be finite and > 0, got {}", settle_threshold));
+  }
+  if (!std::isfinite(failure_threshold) || !(failure_threshold > 0.0)) {
+    throw InputError(
+        fmt::format("failure_threshold must be finite and > 0, got {}", failure_threshold));
+  }
+  if (!std::isfinite(failure_band) || failure_band < 0.0) {
+    throw InputError(fmt::format("failure_band must be finite and >= 0, got {}", failure_band));
+  }
 }
 
-HistoryInit history_init_from_string(std::string_view name) {
-  if (name == "hold") return HistoryInit::hold;
-  if (name == "warmup") return HistoryInit::warmup;
-  throw InputError(
-      fmt::format("unknown history initialisation '{}' (expected hold or warmup)", name));
-}
-
-std::string_view to_string(RunStatus status) {
-  return status == RunStatus::ok ? "ok" : "diverged";
+bool is_failed_run(double rmse, const ControlMetrics& metrics) noexcept {
+  return !std::isfinite(rmse) || rmse > metrics.failure_threshold;
 }
 
 void ClosedLoopOptions::validate(const Plant& plant) const {
@@ -44,9 +51,6 @@ void ClosedLoopOptions::validate(const Plant& plant) const {
   if (!(divergence_bound > 0.0)) {
     throw InputError(fmt::format("divergence bound must be > 0, got {}", divergence_bound));
   }
-  if (rmse_begin < 0 || rmse_end < rmse_begin) {
-    throw InputError(fmt::format("RMSE window {}..{} is empty or negative", rmse_begin, rmse_end));
-  }
 }
 
 std::optional<int> ClosedLoopResult::first_below(double threshold) const {
@@ -58,18 +62,26 @@ std::optional<int> ClosedLoopResult::first_below(double threshold) const {
 
 std::optional<double> ClosedLoopResult::rmse(int begin, int end) const {
   if (begin < 0 || end < begin || end >= outputs.rows()) return std::nullopt;
-  const auto rows = end - begin + 1;
-  const Eigen::MatrixXd diff = outputs.middleRows(begin, rows) - desired.middleRows(begin, rows);
-  return std::sqrt(diff.squaredNorm() / static_cast<double>(diff.size()));
+  // One accumulator, iteration-major then output component: a fixed
+  // summation order (the noise sweep's published RMSEs were summed so),
+  // where a vectorised squaredNorm() would reorder the sum.
+  double sum = 0.0;
+  for (int i = begin; i <= end; ++i) {
+    for (Eigen::Index q = 0; q < outputs.cols(); ++q) {
+      const double e = outputs(i, q) - desired(i, q);
+      sum += e * e;
+    }
+  }
+  const double count = static_cast<double>(end - begin + 1) * static_cast<double>(outputs.cols());
+  return std::sqrt(sum / count);
 }
 
-ControlLoop::ControlLoop(const Plant& plant, const Model& model, Controller& controller,
+ControlLoop::ControlLoop(const Plant& plant, const Model& model, const Controller& controller,
                          const DesiredTrajectory& target, std::span<const double> x0,
                          const ClosedLoopOptions& options)
-    : plant_(&plant),
-      model_(&model),
-      controller_(&controller),
-      target_(&target),
+    : plant_(plant.clone()),
+      controller_(controller),
+      target_(target),
       builder_(model.spec()),
       history_(model.spec()),
       sigma_(options.process_noise),
@@ -78,6 +90,9 @@ ControlLoop::ControlLoop(const Plant& plant, const Model& model, Controller& con
       outputs_(model.spec().outputs) {
   options.validate(plant);
   model.check_compatible(plant);
+  if (!(controller.model().spec() == model.spec())) {
+    throw InputError("the controller was built for a model with other features");
+  }
   const FeatureSpec& spec = model.spec();
   if (target.output_dim() != spec.output_dim()) {
     throw InputError(
@@ -111,8 +126,8 @@ bool ControlLoop::step() noexcept {
   builder_.state_features(lin_, o_x_);
   for (std::size_t q = 0; q < outputs_.size(); ++q)
     y_[q] = x_[static_cast<std::size_t>(outputs_[q])];
-  const int next_row = target_row_ + 1 == target_->period() ? 0 : target_row_ + 1;
-  controller_->compute(o_x_, y_, target_->row(target_row_), target_->row(next_row), u_);
+  const int next_row = target_row_ + 1 == target_.period() ? 0 : target_row_ + 1;
+  controller_.compute(o_x_, y_, target_.row(target_row_), target_.row(next_row), u_);
   if (sigma_.empty()) {
     plant_->step(x_, u_, next_);
   } else {
@@ -131,9 +146,37 @@ bool ControlLoop::step() noexcept {
   return true;
 }
 
-ClosedLoopResult run_closed_loop(const Plant& plant, const Model& model, Controller& controller,
-                                 const DesiredTrajectory& target, std::span<const double> x0,
-                                 const ClosedLoopOptions& options) {
+ControlLoop::ControlLoop(const ControlLoop& other)
+    : plant_(other.plant_->clone()),
+      controller_(other.controller_),
+      target_(other.target_),
+      builder_(other.builder_),
+      history_(other.history_),
+      sigma_(other.sigma_),
+      bound_(other.bound_),
+      rng_(other.rng_),
+      i_(other.i_),
+      target_row_(other.target_row_),
+      diverged_(other.diverged_),
+      x_(other.x_),
+      next_(other.next_),
+      u_(other.u_),
+      y_(other.y_),
+      lin_(other.lin_),
+      o_x_(other.o_x_),
+      outputs_(other.outputs_) {}
+
+ControlLoop& ControlLoop::operator=(const ControlLoop& other) {
+  if (this != &other) {
+    ControlLoop copy(other);
+    *this = std::move(copy);
+  }
+  return *this;
+}
+
+ClosedLoopResult run_closed_loop(const Plant& plant, const Model& model,
+                                 const Controller& controller, const DesiredTrajectory& target,
+                                 std::span<const double> x0, const ClosedLoopOptions& options) {
   ControlLoop loop(plant, model, controller, target, x0, options);
   const int ds = plant.state_dim();
   const int du = plant.control_dim();

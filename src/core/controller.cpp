@@ -5,19 +5,18 @@
 #include <sstream>
 
 #include "ngrc/core/error.hpp"
-#include "ngrc/core/io.hpp"
 
 namespace ngrc {
 
-Controller::Controller(const Model& model, Eigen::MatrixXd gain, ControllerOptions options)
-    : model_(&model), k_(std::move(gain)) {
-  const int d_out = model.spec().output_dim();
+Controller::Controller(Model model, Eigen::MatrixXd gain, ControllerOptions options)
+    : model_(std::move(model)), k_(std::move(gain)) {
+  const int d_out = model_.spec().output_dim();
   if (k_.rows() != d_out || k_.cols() != d_out) {
     throw InputError(fmt::format("gain K must be {0} x {0} for {0} output(s), got {1} x {2}", d_out,
                                  k_.rows(), k_.cols()));
   }
   if (!k_.allFinite()) throw InputError("gain K must be finite");
-  const Eigen::MatrixXd wu = model.control_weights();
+  const Eigen::MatrixXd wu = model_.control_weights();
   const Eigen::JacobiSVD<Eigen::MatrixXd> svd(wu, Eigen::ComputeFullU | Eigen::ComputeFullV);
   const Eigen::VectorXd& s = svd.singularValues();
   const double smax = s(0);
@@ -43,7 +42,7 @@ Controller::Controller(const Model& model, Eigen::MatrixXd gain, ControllerOptio
 void Controller::compute(std::span<const double> state_features, std::span<const double> y,
                          std::span<const double> y_des, std::span<const double> y_des_next,
                          std::span<double> u) noexcept {
-  model_->predict_free(state_features, f_hat_);
+  model_.predict_free(state_features, f_hat_);
   const Eigen::Index d_out = k_.rows();
   if (d_out == 1 && pinv_.rows() == 1) {  // the paper's single-input, single-output case
     u[0] = pinv_(0, 0) * (y_des_next[0] - f_hat_[0] + k_(0, 0) * (y[0] - y_des[0]));
@@ -64,48 +63,6 @@ void Controller::compute(std::span<const double> state_features, std::span<const
     }
     u[static_cast<std::size_t>(k)] = acc;
   }
-}
-
-Eigen::MatrixXd parse_gain(std::string_view text, int output_dim, std::string_view what) {
-  std::vector<std::vector<double>> rows;
-  std::size_t start = 0;
-  while (true) {
-    const std::size_t end = text.find(';', start);
-    const std::string_view row_text =
-        text.substr(start, end == std::string_view::npos ? text.npos : end - start);
-    std::vector<double> row;
-    std::size_t p = 0;
-    while (true) {
-      const std::size_t comma = row_text.find(',', p);
-      row.push_back(parse_finite_double(
-          row_text.substr(p, comma == std::string_view::npos ? row_text.npos : comma - p), what));
-      if (comma == std::string_view::npos) break;
-      p = comma + 1;
-    }
-    rows.push_back(std::move(row));
-    if (end == std::string_view::npos) break;
-    start = end + 1;
-  }
-  if (rows.size() == 1 && rows[0].size() == 1) {
-    return rows[0][0] * Eigen::MatrixXd::Identity(output_dim, output_dim);
-  }
-  const auto n = static_cast<int>(rows.size());
-  for (const auto& row : rows) {
-    if (static_cast<int>(row.size()) != n) {
-      throw InputError(
-          fmt::format("{}: '{}' is not a square matrix (rows separated by ';')", what, text));
-    }
-  }
-  if (n != output_dim) {
-    throw InputError(fmt::format("{}: '{}' is {} x {}, but there are {} output(s)", what, text, n,
-                                 n, output_dim));
-  }
-  Eigen::MatrixXd k(n, n);
-  for (int r = 0; r < n; ++r) {
-    for (int c = 0; c < n; ++c)
-      k(r, c) = rows[static_cast<std::size_t>(r)][static_cast<std::size_t>(c)];
-  }
-  return k;
 }
 
 }  // namespace ngrc

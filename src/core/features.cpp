@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <type_traits>
 
+#include "json_read.hpp"
 #include "ngrc/core/error.hpp"
 
 namespace ngrc {
@@ -63,16 +65,17 @@ void FeatureSpec::validate() const {
   if (skip < 1) fail("skip (s) must be >= 1, got " + std::to_string(skip));
   std::set<int> seen;
   for (int p : orders) {
-    if (p < 2 || p > 8) fail("orders " + join_ints(orders) + " must each be in 2..8");
+    if (p < 2 || p > kMaxMonomialOrder) {
+      fail("orders " + join_ints(orders) + " must each be in 2.." +
+           std::to_string(kMaxMonomialOrder));
+    }
     if (!seen.insert(p).second)
       fail("orders " + join_ints(orders) + " repeats " + std::to_string(p));
   }
   if (!std::isfinite(constant_value)) fail("constant_value must be finite");
   // Sizes are checked in floating point first, so that huge taps or orders
   // cannot overflow the integer arithmetic of linear_dim() and nonlinear_dim().
-  constexpr double kMaxFeatures = 100000;
-  constexpr double kMaxHistory = 1000000;
-  if (static_cast<double>(taps - 1) * static_cast<double>(skip) + 1.0 > kMaxHistory) {
+  if (static_cast<double>(taps - 1) * static_cast<double>(skip) + 1.0 > kMaxFeatureHistory) {
     fail("taps (k) = " + std::to_string(taps) + " with skip (s) = " + std::to_string(skip) +
          " need a delay line longer than 1000000 observations");
   }
@@ -144,45 +147,32 @@ void to_json(nlohmann::json& j, const FeatureSpec& spec) {
 }
 
 FeatureSpec feature_spec_from_json(const nlohmann::json& j, const std::string& where) {
-  if (!j.is_object()) throw InputError(where + ": 'features' must be an object");
-  static const std::set<std::string> known{"state_dim", "control_dim", "observed",
-                                           "outputs",   "taps",        "skip",
-                                           "orders",    "constant",    "constant_value"};
-  for (const auto& [key, value] : j.items()) {
-    if (!known.contains(key)) throw InputError(where + ": unknown key 'features." + key + "'");
+  using namespace json_read;
+  if (!j.is_object()) {
+    throw InputError(where + ": key 'features' must be an object, got " + brief(j));
   }
-  FeatureSpec spec;
-  auto get = [&](const char* key, auto& field) {
+  check_keys(j,
+             {"state_dim", "control_dim", "observed", "outputs", "taps", "skip", "orders",
+              "constant", "constant_value"},
+             where, "features");
+  auto at = [&](const char* key) -> const nlohmann::json& {
     if (!j.contains(key)) throw InputError(where + ": missing key 'features." + key + "'");
-    auto wrong_type = [&] {
-      throw InputError(where + ": key 'features." + key +
-                       "' has the wrong type: " + j.at(key).dump());
-    };
-    // nlohmann converts 2.5 and true to an int silently; integer fields must
-    // hold JSON integers.
-    using Field = std::remove_cvref_t<decltype(field)>;
-    if constexpr (std::is_same_v<Field, int>) {
-      if (!j.at(key).is_number_integer()) wrong_type();
-    } else if constexpr (std::is_same_v<Field, std::vector<int>>) {
-      if (!j.at(key).is_array()) wrong_type();
-      for (const auto& v : j.at(key))
-        if (!v.is_number_integer()) wrong_type();
-    }
-    try {
-      j.at(key).get_to(field);
-    } catch (const nlohmann::json::exception&) {
-      wrong_type();
-    }
+    return j.at(key);
   };
-  get("state_dim", spec.state_dim);
-  get("control_dim", spec.control_dim);
-  get("observed", spec.observed);
-  get("outputs", spec.outputs);
-  get("taps", spec.taps);
-  get("skip", spec.skip);
-  get("orders", spec.orders);
-  get("constant", spec.constant);
-  get("constant_value", spec.constant_value);
+  auto name = [](const char* key) { return std::string("features.") + key; };
+  constexpr long long kIntMax = std::numeric_limits<int>::max();
+  FeatureSpec spec;
+  spec.state_dim =
+      static_cast<int>(get_integer(at("state_dim"), 1, kIntMax, where, name("state_dim")));
+  spec.control_dim =
+      static_cast<int>(get_integer(at("control_dim"), 1, kIntMax, where, name("control_dim")));
+  spec.observed = get_int_list(at("observed"), 0, kIntMax, where, name("observed"));
+  spec.outputs = get_int_list(at("outputs"), 0, kIntMax, where, name("outputs"));
+  spec.taps = static_cast<int>(get_integer(at("taps"), 1, kIntMax, where, name("taps")));
+  spec.skip = static_cast<int>(get_integer(at("skip"), 1, kIntMax, where, name("skip")));
+  spec.orders = get_int_list(at("orders"), 2, kMaxMonomialOrder, where, name("orders"));
+  spec.constant = get_bool(at("constant"), where, name("constant"));
+  spec.constant_value = get_double(at("constant_value"), where, name("constant_value"));
   try {
     spec.validate();
   } catch (const InputError& e) {

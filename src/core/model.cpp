@@ -2,9 +2,10 @@
 
 #include <fmt/format.h>
 #include <cmath>
+#include <limits>
 #include <nlohmann/json.hpp>
-#include <set>
 
+#include "json_read.hpp"
 #include "ngrc/core/error.hpp"
 #include "ngrc/core/io.hpp"
 
@@ -131,71 +132,95 @@ nlohmann::json Model::to_json() const {
 }
 
 Model Model::from_json(const nlohmann::json& j, const std::string& where) {
+  using namespace json_read;
   auto fail = [&](const std::string& msg) { throw InputError(where + ": " + msg); };
-  if (!j.is_object()) fail("a model file must hold a JSON object");
-  static const std::set<std::string> known{"format",        "version", "features",
-                                           "feature_names", "weights", "training"};
-  for (const auto& [key, value] : j.items()) {
-    if (!known.contains(key)) fail("unknown key '" + key + "'");
-  }
+  if (!j.is_object()) fail("a model file must hold a JSON object, got " + brief(j));
+  check_keys(j, {"format", "version", "features", "feature_names", "weights", "training"}, where,
+             "");
   for (const char* key : {"format", "version", "features", "feature_names", "weights"}) {
     if (!j.contains(key)) fail(std::string("missing key '") + key + "'");
   }
   if (!j["format"].is_string() || j["format"].get<std::string>() != kModelFormat) {
-    fail("key 'format' must be \"ngrc-model\", got " + j["format"].dump());
+    fail("key 'format' must be \"ngrc-model\", got " + brief(j["format"]));
   }
-  if (!j["version"].is_number_integer() || j["version"].get<int>() != kModelVersion) {
-    fail("unsupported model version " + j["version"].dump() + " (this build reads version 1)");
+  if (!j["version"].is_number_integer() || j["version"] != kModelVersion) {
+    fail("unsupported model version " + brief(j["version"]) + " (this build reads version 1)");
   }
   FeatureSpec spec = feature_spec_from_json(j["features"], where);
+  const auto& nj = j["feature_names"];
+  if (!nj.is_array()) fail("key 'feature_names' must be an array of strings, got " + brief(nj));
   std::vector<std::string> names;
-  try {
-    names = j["feature_names"].get<std::vector<std::string>>();
-  } catch (const nlohmann::json::exception&) {
-    fail("key 'feature_names' must be an array of strings");
+  for (std::size_t k = 0; k < nj.size(); ++k) {
+    names.push_back(get_string(nj[k], where, fmt::format("feature_names[{}]", k)));
   }
   const auto& wj = j["weights"];
   if (!wj.is_array() || static_cast<int>(wj.size()) != spec.output_dim()) {
-    fail(fmt::format("key 'weights' must be an array of {} rows", spec.output_dim()));
+    fail(fmt::format("key 'weights' must be an array of {} rows, got {}", spec.output_dim(),
+                     brief(wj)));
   }
   Eigen::MatrixXd w(spec.output_dim(), spec.total_dim());
   for (int r = 0; r < spec.output_dim(); ++r) {
     const auto& row = wj[static_cast<std::size_t>(r)];
     if (!row.is_array() || static_cast<int>(row.size()) != spec.total_dim()) {
-      fail(fmt::format("weights row {} must hold {} numbers", r, spec.total_dim()));
+      fail(fmt::format("weights row {} must hold {} numbers, got {}", r, spec.total_dim(),
+                       brief(row)));
     }
     for (int c = 0; c < spec.total_dim(); ++c) {
-      const auto& v = row[static_cast<std::size_t>(c)];
-      if (!v.is_number()) fail(fmt::format("weights[{}][{}] is not a number: {}", r, c, v.dump()));
-      w(r, c) = v.get<double>();
+      w(r, c) =
+          get_double(row[static_cast<std::size_t>(c)], where, fmt::format("weights[{}][{}]", r, c));
     }
   }
   TrainingInfo info;
   if (j.contains("training")) {
     const auto& t = j["training"];
-    if (!t.is_object()) fail("key 'training' must be an object");
-    try {
-      info.plant = t.value("plant", std::string());
-      if (t.contains("plant_parameters")) {
-        for (const auto& [k, v] : t["plant_parameters"].items())
-          info.plant_parameters[k] = v.get<double>();
+    if (!t.is_object()) fail("key 'training' must be an object, got " + brief(t));
+    check_keys(t,
+               {"plant", "plant_parameters", "seed", "train_points", "test_points", "sigma_u",
+                "noise_sigma", "alpha", "alpha_mode", "rank", "condition_number", "train_rmse",
+                "test_rmse", "restarts"},
+               where, "training");
+    constexpr long long kIntMax = std::numeric_limits<int>::max();
+    auto has = [&](const char* key) { return t.contains(key); };
+    auto name = [](const char* key) { return std::string("training.") + key; };
+    if (has("plant")) info.plant = get_string(t["plant"], where, name("plant"));
+    if (has("plant_parameters")) {
+      const auto& p = t["plant_parameters"];
+      if (!p.is_object())
+        fail("key 'training.plant_parameters' must be an object, got " + brief(p));
+      for (const auto& [k, v] : p.items()) {
+        info.plant_parameters[k] = get_double(v, where, "training.plant_parameters." + k);
       }
-      info.seed = t.value("seed", std::uint64_t{0});
-      info.train_points = t.value("train_points", 0);
-      info.test_points = t.value("test_points", 0);
-      info.sigma_u = t.value("sigma_u", 0.0);
-      info.noise_sigma = t.value("noise_sigma", std::vector<double>{});
-      info.alpha = t.value("alpha", 0.0);
-      info.alpha_mode = t.value("alpha_mode", std::string("fixed"));
-      info.rank = t.value("rank", 0);
-      info.condition_number = t.value("condition_number", 0.0);
-      info.train_rmse = t.value("train_rmse", 0.0);
-      if (t.contains("test_rmse") && !t["test_rmse"].is_null()) {
-        info.test_rmse = t["test_rmse"].get<double>();
+    }
+    if (has("seed")) info.seed = get_unsigned(t["seed"], where, name("seed"));
+    auto count = [&](const char* key, int& field) {
+      if (has(key)) field = static_cast<int>(get_integer(t[key], 0, kIntMax, where, name(key)));
+    };
+    count("train_points", info.train_points);
+    count("test_points", info.test_points);
+    count("rank", info.rank);
+    count("restarts", info.restarts);
+    if (has("sigma_u")) info.sigma_u = get_double(t["sigma_u"], where, name("sigma_u"));
+    if (has("noise_sigma")) {
+      info.noise_sigma = get_double_list(t["noise_sigma"], where, name("noise_sigma"));
+    }
+    if (has("alpha")) info.alpha = get_double(t["alpha"], where, name("alpha"));
+    if (has("alpha_mode")) {
+      info.alpha_mode = get_string(t["alpha_mode"], where, name("alpha_mode"));
+      if (info.alpha_mode != "fixed" && info.alpha_mode != "auto") {
+        fail(fmt::format("key 'training.alpha_mode' must be \"fixed\" or \"auto\", got {}",
+                         brief(t["alpha_mode"])));
       }
-      info.restarts = t.value("restarts", 0);
-    } catch (const nlohmann::json::exception& e) {
-      fail(std::string("key 'training' has a value of the wrong type (") + e.what() + ")");
+    }
+    // JSON has no infinity: an infinite condition number is written as null.
+    if (has("condition_number")) {
+      info.condition_number =
+          t["condition_number"].is_null()
+              ? std::numeric_limits<double>::infinity()
+              : get_double(t["condition_number"], where, name("condition_number"));
+    }
+    if (has("train_rmse")) info.train_rmse = get_double(t["train_rmse"], where, name("train_rmse"));
+    if (has("test_rmse") && !t["test_rmse"].is_null()) {
+      info.test_rmse = get_double(t["test_rmse"], where, name("test_rmse"));
     }
   }
   try {
@@ -213,17 +238,7 @@ void Model::save(const std::filesystem::path& path) const {
 
 Model Model::load(const std::filesystem::path& path) {
   const std::string text = read_file(path);
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    // Translate the byte offset into a line number.
-    const std::size_t upto = std::min<std::size_t>(e.byte, text.size());
-    const auto line = 1 + std::count(text.begin(), text.begin() + static_cast<long>(upto), '\n');
-    throw InputError(fmt::format("{}:{}: malformed JSON ({})", path.string(), line,
-                                 upto >= text.size() ? "truncated file" : "syntax error"));
-  }
-  return from_json(j, path.string());
+  return from_json(json_read::parse_json_document(text, path.string()), path.string());
 }
 
 }  // namespace ngrc

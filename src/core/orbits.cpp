@@ -11,17 +11,22 @@
 namespace ngrc {
 
 void OrbitOptions::validate() const {
-  if (period < 1 || period > 64)
-    throw InputError(fmt::format("orbits: period must be in 1..64, got {}", period));
-  if (starts < 1) throw InputError(fmt::format("orbits: starts must be >= 1, got {}", starts));
-  if (max_iterations < 1)
-    throw InputError(fmt::format("orbits: max_iterations must be >= 1, got {}", max_iterations));
-  if (!(tolerance > 0.0))
-    throw InputError(fmt::format("orbits: tolerance must be > 0, got {}", tolerance));
-  if (!(distinct > 0.0))
-    throw InputError(fmt::format("orbits: distinct must be > 0, got {}", distinct));
-  if (!(box_margin >= 0.0))
-    throw InputError(fmt::format("orbits: box_margin must be >= 0, got {}", box_margin));
+  if (period < 1 || period > kMaxOrbitPeriod) {
+    throw InputError(fmt::format("period must be in 1..{}, got {}", kMaxOrbitPeriod, period));
+  }
+  if (starts < 1 || starts > kMaxOrbitStarts) {
+    throw InputError(fmt::format("starts must be in 1..{}, got {}", kMaxOrbitStarts, starts));
+  }
+  if (max_iterations < 1 || max_iterations > kMaxOrbitIterations) {
+    throw InputError(fmt::format("max_iterations must be in 1..{}, got {}", kMaxOrbitIterations,
+                                 max_iterations));
+  }
+  if (!(tolerance > 0.0) || !std::isfinite(tolerance))
+    throw InputError(fmt::format("tolerance must be finite and > 0, got {}", tolerance));
+  if (!(distinct > 0.0) || !std::isfinite(distinct))
+    throw InputError(fmt::format("distinct must be finite and > 0, got {}", distinct));
+  if (!(box_margin >= 0.0) || !std::isfinite(box_margin))
+    throw InputError(fmt::format("box_margin must be finite and >= 0, got {}", box_margin));
 }
 
 bool PeriodicOrbit::stable() const {
@@ -44,7 +49,25 @@ double radical_inverse(unsigned index, unsigned base) {
   return r;
 }
 
-constexpr unsigned kPrimes[] = {2, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31, 37, 41, 43, 47, 53};
+// The first n primes (trial division; n is a state dimension, so small): the
+// Halton bases, one distinct prime per component. Reusing a base would put
+// two components on the same van der Corput sequence, i.e. all starting points
+// on a line.
+std::vector<unsigned> first_primes(int n) {
+  std::vector<unsigned> primes;
+  for (unsigned c = 2; static_cast<int>(primes.size()) < n; ++c) {
+    bool prime = true;
+    for (unsigned p : primes) {
+      if (p * p > c) break;
+      if (c % p == 0) {
+        prime = false;
+        break;
+      }
+    }
+    if (prime) primes.push_back(c);
+  }
+  return primes;
+}
 
 struct MapEval {
   const Plant& plant;
@@ -91,13 +114,15 @@ std::vector<PeriodicOrbit> find_periodic_orbits(const Plant& plant, const OrbitO
     lo[static_cast<std::size_t>(k)] -= options.box_margin * w;
     hi[static_cast<std::size_t>(k)] += options.box_margin * w;
   }
+  const std::vector<unsigned> bases = first_primes(ds);
   MapEval map(plant);
   std::vector<Eigen::VectorXd> found;  // one converged point per start, before dedup
   const Eigen::MatrixXd eye = Eigen::MatrixXd::Identity(ds, ds);
   for (int s = 0; s < options.starts; ++s) {
     Eigen::VectorXd x(ds);
     for (int k = 0; k < ds; ++k) {
-      const double t = radical_inverse(static_cast<unsigned>(s + 1), kPrimes[k % 16]);
+      const double t =
+          radical_inverse(static_cast<unsigned>(s + 1), bases[static_cast<std::size_t>(k)]);
       x(k) = lo[static_cast<std::size_t>(k)] +
              t * (hi[static_cast<std::size_t>(k)] - lo[static_cast<std::size_t>(k)]);
     }
@@ -176,6 +201,18 @@ std::vector<PeriodicOrbit> find_periodic_orbits(const Plant& plant, const OrbitO
     return a.points(0, 0) > b.points(0, 0);
   });
   return orbits;
+}
+
+PeriodicOrbit find_orbit(const Plant& plant, int period, int number) {
+  OrbitOptions options;
+  options.period = period;
+  const auto orbits = find_periodic_orbits(plant, options);
+  if (number < 1 || number > static_cast<int>(orbits.size())) {
+    throw InputError(fmt::format("plant '{}' has {} {} of period {}, asked for number {}",
+                                 plant.name(), orbits.size(),
+                                 period == 1 ? "fixed point(s)" : "orbit(s)", period, number));
+  }
+  return orbits[static_cast<std::size_t>(number - 1)];
 }
 
 }  // namespace ngrc

@@ -10,24 +10,6 @@
 
 namespace ngrc {
 
-std::string_view to_string(FitStatus status) {
-  switch (status) {
-    case FitStatus::ok: return "ok";
-    case FitStatus::rank_deficient: return "rank_deficient";
-    case FitStatus::non_finite: return "non_finite";
-    case FitStatus::no_data: return "no_data";
-  }
-  return "unknown";
-}
-
-FitStatus fit_status_from_string(std::string_view name) {
-  for (FitStatus s :
-       {FitStatus::ok, FitStatus::rank_deficient, FitStatus::non_finite, FitStatus::no_data}) {
-    if (to_string(s) == name) return s;
-  }
-  throw InputError("unknown fit status '" + std::string(name) + "'");
-}
-
 std::string RidgeFit::brief_report() const {
   return fmt::format("{}: rank {}/{}, cond {:.3g}, alpha {:g}, {} samples, train rmse {:.3g}",
                      to_string(status), rank, weights.cols() > 0 ? weights.cols() : rank,
@@ -107,13 +89,17 @@ void AlphaSearchOptions::validate() const {
         "alpha search: 10^log10_alpha_min must be below alpha_max, got log10_alpha_min = {}",
         log10_alpha_min));
   }
-  if (points_per_decade < 1) {
+  if (!std::isfinite(log10_alpha_min) || log10_alpha_min < -300.0) {
     throw InputError(
-        fmt::format("alpha search: points_per_decade must be >= 1, got {}", points_per_decade));
+        fmt::format("alpha search: log10_alpha_min must be in -300..0, got {}", log10_alpha_min));
   }
-  if (refine_iterations < 0) {
-    throw InputError(
-        fmt::format("alpha search: refine_iterations must be >= 0, got {}", refine_iterations));
+  if (points_per_decade < 1 || points_per_decade > kMaxPointsPerDecade) {
+    throw InputError(fmt::format("alpha search: points_per_decade must be in 1..{}, got {}",
+                                 kMaxPointsPerDecade, points_per_decade));
+  }
+  if (refine_iterations < 0 || refine_iterations > kMaxRefineIterations) {
+    throw InputError(fmt::format("alpha search: refine_iterations must be in 0..{}, got {}",
+                                 kMaxRefineIterations, refine_iterations));
   }
 }
 

@@ -6,16 +6,6 @@
 
 namespace ngrc {
 
-std::string_view to_string(TrainStatus status) {
-  switch (status) {
-    case TrainStatus::ok: return "ok";
-    case TrainStatus::rank_deficient: return "rank_deficient";
-    case TrainStatus::non_finite: return "non_finite";
-    case TrainStatus::escaped: return "escaped";
-  }
-  return "unknown";
-}
-
 std::string TrainResult::brief_report() const {
   switch (status) {
     case TrainStatus::ok:
@@ -36,7 +26,7 @@ std::string TrainResult::brief_report() const {
 
 void TrainOptions::validate(const Plant& plant) const {
   features.validate();
-  data.validate(plant);
+  data.validate(plant, features);
   if (features.state_dim != plant.state_dim() || features.control_dim != plant.control_dim()) {
     throw InputError(fmt::format(
         "features are for state_dim {} and control_dim {}, but plant '{}' has {} and {}",

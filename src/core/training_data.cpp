@@ -8,12 +8,13 @@
 namespace ngrc {
 
 void TrainingDataOptions::validate(const Plant& plant) const {
-  if (train_points < 1) {
-    throw InputError(fmt::format("training: points (M_train) must be >= 1, got {}", train_points));
+  if (train_points < 1 || train_points > kMaxTrainPoints) {
+    throw InputError(fmt::format("training: points (M_train) must be in 1..{}, got {}",
+                                 kMaxTrainPoints, train_points));
   }
-  if (test_points < 0) {
-    throw InputError(
-        fmt::format("training: test points (M_test) must be >= 0, got {}", test_points));
+  if (test_points < 0 || test_points > kMaxTestPoints) {
+    throw InputError(fmt::format("training: test_points (M_test) must be in 0..{}, got {}",
+                                 kMaxTestPoints, test_points));
   }
   if (!std::isfinite(sigma_u) || sigma_u < 0.0) {
     throw InputError(fmt::format("training: sigma_u must be finite and >= 0, got {}", sigma_u));
@@ -31,8 +32,24 @@ void TrainingDataOptions::validate(const Plant& plant) const {
   if (!(escape_bound > 0.0)) {
     throw InputError(fmt::format("training: escape_bound must be > 0, got {}", escape_bound));
   }
-  if (max_restarts < 0) {
-    throw InputError(fmt::format("training: max_restarts must be >= 0, got {}", max_restarts));
+  if (max_restarts < 0 || max_restarts > kMaxRestarts) {
+    throw InputError(
+        fmt::format("training: max_restarts must be in 0..{}, got {}", kMaxRestarts, max_restarts));
+  }
+}
+
+void TrainingDataOptions::validate(const Plant& plant, const FeatureSpec& spec) const {
+  validate(plant);
+  // 64-bit: both counts are capped at 1e7, their sum and the product with the
+  // row width are not representable in int.
+  const long long samples = static_cast<long long>(train_points) + test_points;
+  const long long width =
+      static_cast<long long>(spec.total_dim()) + plant.state_dim() + plant.control_dim();
+  if (samples * width > kMaxTrainingValues) {
+    throw InputError(fmt::format(
+        "training: points ({}) + test_points ({}) with {} values per sample need {} values, "
+        "more than the {} one dataset may hold",
+        train_points, test_points, width, samples * width, kMaxTrainingValues));
   }
 }
 
@@ -82,17 +99,19 @@ Dataset dataset_from_trajectory(const FeatureSpec& spec, const Eigen::MatrixXd& 
 
 TrainingData generate_training_data(const Plant& plant, const FeatureSpec& spec,
                                     const TrainingDataOptions& options, Rng& rng) {
-  options.validate(plant);
   spec.validate();
+  options.validate(plant, spec);
   if (spec.state_dim != plant.state_dim() || spec.control_dim != plant.control_dim()) {
     throw InputError(fmt::format(
         "training: features are for state_dim {} and control_dim {}, plant '{}' has {} and {}",
         spec.state_dim, spec.control_dim, plant.name(), plant.state_dim(), plant.control_dim()));
   }
   const Region region = plant.sampling_region();
-  const int warmup = spec.history_length() - 1;
-  const int total = options.train_points + options.test_points;
-  const int steps = warmup + total;
+  // Eigen::Index (64-bit) throughout: the counts are capped (validate) but
+  // their sum with the delay warm-up exceeds int for the largest values.
+  const Eigen::Index warmup = spec.history_length() - 1;
+  const Eigen::Index total = static_cast<Eigen::Index>(options.train_points) + options.test_points;
+  const Eigen::Index steps = warmup + total;
   const int ds = plant.state_dim();
   const int du = plant.control_dim();
 
@@ -106,7 +125,7 @@ TrainingData generate_training_data(const Plant& plant, const FeatureSpec& spec,
     region.sample(rng, x);
     bool escaped = false;
     for (int k = 0; k < ds; ++k) states(0, k) = x[static_cast<std::size_t>(k)];
-    for (int i = 0; i < steps && !escaped; ++i) {
+    for (Eigen::Index i = 0; i < steps && !escaped; ++i) {
       for (auto& v : u) v = rng.normal(options.sigma_u);
       advance(plant, x, u, options.noise_sigma, rng, next);
       for (int k = 0; k < du; ++k) controls(i, k) = u[static_cast<std::size_t>(k)];

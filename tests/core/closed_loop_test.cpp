@@ -15,10 +15,10 @@
 #include <cstdio>
 #include <optional>
 
+#include "ngrc/core/desired_trajectory.hpp"
 #include "ngrc/core/error.hpp"
 #include "ngrc/core/orbits.hpp"
 #include "ngrc/core/plants/henon.hpp"
-#include "ngrc/core/desired_trajectory.hpp"
 #include "ngrc/core/train.hpp"
 #include "test_helpers.hpp"
 
@@ -95,7 +95,7 @@ TEST(PaperModel, IsTheHenonMapToRounding) {
 // ---- P_U1 -> P_U2 (Fig. 4) ----------------------------------------------------------------
 
 TEST(FixedPointTask, KZeroReachesPU2InOneIteration) {
-  const auto target = ngrc::parse_target("fixed:2", henon(), paper_model().spec());
+  const auto target = ngrc::DesiredTrajectory::fixed_point(henon(), paper_model().spec(), 2);
   const auto r = run(paper_model(), 0.0, target, fixed_point(1));
   ASSERT_EQ(r.status, RunStatus::ok);
   // Paper: 4.5e-15 after a single iteration.
@@ -106,7 +106,7 @@ TEST(FixedPointTask, KZeroReachesPU2InOneIteration) {
 }
 
 TEST(FixedPointTask, KPointNineFirstBelowOnePercentAt48) {
-  const auto target = ngrc::parse_target("fixed:2", henon(), paper_model().spec());
+  const auto target = ngrc::DesiredTrajectory::fixed_point(henon(), paper_model().spec(), 2);
   const Eigen::Vector2d x0 = fixed_point(1);
   const auto r = run(paper_model(), 0.9, target, x0);
   ASSERT_EQ(r.status, RunStatus::ok);
@@ -123,7 +123,7 @@ TEST(FixedPointTask, KPointNineFirstBelowOnePercentAt48) {
 }
 
 TEST(FixedPointTask, WholeErrorSequenceFollowsEq10) {
-  const auto target = ngrc::parse_target("fixed:2", henon(), paper_model().spec());
+  const auto target = ngrc::DesiredTrajectory::fixed_point(henon(), paper_model().spec(), 2);
   for (double k : {0.3, 0.6, 0.9}) {
     const auto r = run(paper_model(), k, target, fixed_point(1));
     ASSERT_EQ(r.status, RunStatus::ok);
@@ -135,7 +135,7 @@ TEST(FixedPointTask, WholeErrorSequenceFollowsEq10) {
 }
 
 TEST(FixedPointTask, RmseOverIterations50To150MatchesEq10) {
-  const auto target = ngrc::parse_target("fixed:2", henon(), paper_model().spec());
+  const auto target = ngrc::DesiredTrajectory::fixed_point(henon(), paper_model().spec(), 2);
   const auto r = run(paper_model(), 0.9, target, fixed_point(1));
   const double e0 = fixed_point(1)(0) - fixed_point(2)(0);
   double sum = 0.0;
@@ -150,7 +150,7 @@ TEST(FixedPointTask, RmseOverIterations50To150MatchesEq10) {
 
 TEST(PeriodFourTask, KZeroInOneIterationAndKPointNineAt50) {
   // x_des = x1, x2, x3, x4, x1, ... from iteration 0; start (-1, 0).
-  const auto target = ngrc::parse_target("orbit:4", henon(), paper_model().spec());
+  const auto target = ngrc::DesiredTrajectory::periodic_orbit(henon(), paper_model().spec(), 4, 0);
   ASSERT_EQ(target.period(), 4);
   EXPECT_NEAR(target.points()(0, 0), 0.638194, 5e-6);
   const Eigen::Vector2d x0(-1.0, 0.0);
@@ -179,7 +179,7 @@ TEST(PeriodFourTask, KZeroInOneIterationAndKPointNineAt50) {
 // ---- arbitrary +-1.5 (Fig. 6) ---------------------------------------------------------------
 
 TEST(ArbitraryTask, KPointNineAt44AndKZeroOneStepError) {
-  const auto target = ngrc::parse_target("seq:-1.5,1.5", henon(), paper_model().spec());
+  const auto target = ngrc::DesiredTrajectory((Eigen::MatrixXd(2, 1) << -1.5, 1.5).finished());
   const Eigen::Vector2d x0(0.0, 0.0);
   const auto r9 = run(paper_model(), 0.9, target, x0);
   ASSERT_EQ(r9.status, RunStatus::ok);
@@ -224,7 +224,7 @@ TEST(MimoTask, NonDiagonalGainGivesMatrixEq10) {
   ASSERT_LT(radius, 1.0);
   EXPECT_NEAR(radius, std::sqrt(0.26), 1e-14);
 
-  const auto target = ngrc::parse_target("fixed:2", *plant, model.spec());
+  const auto target = ngrc::DesiredTrajectory::fixed_point(*plant, model.spec(), 2);
   ASSERT_EQ(target.output_dim(), 2);
   Controller controller(model, k);
   const Eigen::Vector2d x0 = fixed_point(1);
@@ -270,7 +270,7 @@ TEST(PartialObservation, TwoTapsOfXRepresentHenonExactly) {
 TEST(PartialObservation, FixedPointTaskStillTakes48WithHold) {
   // HistoryInit::hold fills the delay line with x_0; from the fixed point
   // P_U1 that is the true past, so Eq. 10 holds from iteration 0.
-  const auto target = ngrc::parse_target("fixed:2", henon(), partial_model().spec());
+  const auto target = ngrc::DesiredTrajectory::fixed_point(henon(), partial_model().spec(), 2);
   const auto r = run(partial_model(), 0.9, target, fixed_point(1));
   ASSERT_EQ(r.status, RunStatus::ok);
   EXPECT_EQ(r.first_below(0.01), 48);
@@ -282,7 +282,7 @@ TEST(PartialObservation, HoldFromANonFixedPointMissesOnlyTheFirstStep) {
   // y0 / b. The model therefore mispredicts the first step by
   // b (y0/b - x0) = y0 - b x0, and is exact afterwards:
   //   e_1 = K e_0 + (y0 - b x0),   e_{i+1} = K e_i for i >= 1.
-  const auto target = ngrc::parse_target("fixed:2", henon(), partial_model().spec());
+  const auto target = ngrc::DesiredTrajectory::fixed_point(henon(), partial_model().spec(), 2);
   const Eigen::Vector2d x0(0.1, 0.2);
   const double k = 0.5;
   const auto r = run(partial_model(), k, target, x0);
@@ -296,7 +296,7 @@ TEST(PartialObservation, WarmupRunsTheUncontrolledPlantFirst) {
   // HistoryInit::warmup: (k-1)s = 1 uncontrolled step from the given start;
   // iteration 0 is F(x0, 0), the delay line holds the true past, and Eq. 10
   // holds from iteration 0.
-  const auto target = ngrc::parse_target("fixed:2", henon(), partial_model().spec());
+  const auto target = ngrc::DesiredTrajectory::fixed_point(henon(), partial_model().spec(), 2);
   const Eigen::Vector2d start(0.1, 0.2);
   ClosedLoopOptions o;
   o.history = ngrc::HistoryInit::warmup;
@@ -308,7 +308,7 @@ TEST(PartialObservation, WarmupRunsTheUncontrolledPlantFirst) {
   EXPECT_LE(max_deviation_from_eq10(r, k), 1e-12);
   // With k = 1 tap there is nothing to warm up: warmup equals hold.
   ClosedLoopOptions hold;
-  const auto paper_target = ngrc::parse_target("fixed:2", henon(), paper_model().spec());
+  const auto paper_target = ngrc::DesiredTrajectory::fixed_point(henon(), paper_model().spec(), 2);
   const auto a = run(paper_model(), k, paper_target, start, o);
   const auto b = run(paper_model(), k, paper_target, start, hold);
   EXPECT_EQ(a.states, b.states);
@@ -316,9 +316,10 @@ TEST(PartialObservation, WarmupRunsTheUncontrolledPlantFirst) {
 
 TEST(HistoryInitNames, RoundTripAndUnknownThrows) {
   for (auto h : {ngrc::HistoryInit::hold, ngrc::HistoryInit::warmup}) {
-    EXPECT_EQ(ngrc::history_init_from_string(ngrc::to_string(h)), h);
+    EXPECT_EQ(ngrc::enum_from_name<ngrc::HistoryInit>(ngrc::enum_name(h)), h);
   }
-  EXPECT_THROW((void)ngrc::history_init_from_string("zero"), InputError);
+  expect_input_error([] { (void)ngrc::enum_from_name<ngrc::HistoryInit>("zero"); },
+                     "unknown value 'zero' (expected hold or warmup)");
   EXPECT_EQ(ngrc::to_string(RunStatus::ok), "ok");
   EXPECT_EQ(ngrc::to_string(RunStatus::diverged), "diverged");
 }
@@ -337,7 +338,7 @@ TEST(Divergence, GainAboveOneDivergesAtThePredictedIteration) {
   // |K| > 1: e_i = 1.5^i e_0 grows; x_i = x_U2 + 1.5^i e_0 first exceeds the
   // bound 1e3 at the iteration computed here (|y_i| = 0.3 |x_{i-1}| is
   // smaller).
-  const auto target = ngrc::parse_target("fixed:2", henon(), paper_model().spec());
+  const auto target = ngrc::DesiredTrajectory::fixed_point(henon(), paper_model().spec(), 2);
   const Eigen::Vector2d x0 = fixed_point(1);
   const double e0 = x0(0) - fixed_point(2)(0);
   int expected = 1;
@@ -354,7 +355,7 @@ TEST(Divergence, GainAboveOneDivergesAtThePredictedIteration) {
 }
 
 TEST(Divergence, TargetFarOutsideDivergesAtTheFirstStep) {
-  const auto target = ngrc::parse_target("seq:1e6", henon(), paper_model().spec());
+  const auto target = ngrc::DesiredTrajectory(Eigen::MatrixXd::Constant(1, 1, 1e6));
   const auto r = run(paper_model(), 0.0, target, Eigen::Vector2d(0.0, 0.0));
   EXPECT_EQ(r.status, RunStatus::diverged);
   EXPECT_EQ(r.diverged_at, 1);
@@ -365,7 +366,7 @@ TEST(Divergence, TargetFarOutsideDivergesAtTheFirstStep) {
 
 TEST(Divergence, OverflowToInfinityIsCaughtToo) {
   // A bound of 1e308 lets the state overflow to inf before it "exceeds" it.
-  const auto target = ngrc::parse_target("seq:1e200", henon(), paper_model().spec());
+  const auto target = ngrc::DesiredTrajectory(Eigen::MatrixXd::Constant(1, 1, 1e200));
   ClosedLoopOptions o;
   o.divergence_bound = 1e308;
   const auto r = run(paper_model(), 0.0, target, Eigen::Vector2d(0.0, 0.0), o);
@@ -375,7 +376,7 @@ TEST(Divergence, OverflowToInfinityIsCaughtToo) {
 }
 
 TEST(Divergence, ControlLoopStopsAndStaysPut) {
-  const auto target = ngrc::parse_target("seq:1e6", henon(), paper_model().spec());
+  const auto target = ngrc::DesiredTrajectory(Eigen::MatrixXd::Constant(1, 1, 1e6));
   Controller controller(paper_model(), Eigen::MatrixXd::Zero(1, 1));
   const Eigen::Vector2d x0(0.0, 0.0);
   ngrc::ControlLoop loop(henon(), paper_model(), controller, target,
@@ -393,7 +394,7 @@ TEST(Divergence, ControlLoopStopsAndStaysPut) {
 TEST(ProcessNoise, ErrorResidualIsTheNoiseOnX) {
   // With d_i the exact model still predicts F(X_i) from the measured X_i, so
   // e_{i+1} - K e_i = d_x,i: its sample standard deviation is sigma_x.
-  const auto target = ngrc::parse_target("fixed:2", henon(), paper_model().spec());
+  const auto target = ngrc::DesiredTrajectory::fixed_point(henon(), paper_model().spec(), 2);
   ClosedLoopOptions o;
   o.steps = 2000;
   o.process_noise = {1e-3, 1e-3};
@@ -422,7 +423,7 @@ TEST(ProcessNoise, ErrorResidualIsTheNoiseOnX) {
 // ----------------------------------------------------------------------------------
 
 TEST(ClosedLoopErrors, OptionsAreValidated) {
-  const auto target = ngrc::parse_target("fixed:2", henon(), paper_model().spec());
+  const auto target = ngrc::DesiredTrajectory::fixed_point(henon(), paper_model().spec(), 2);
   auto expect_bad = [&](const ClosedLoopOptions& o, const std::string& fragment) {
     try {
       (void)run(paper_model(), 0.5, target, fixed_point(1), o);
@@ -451,14 +452,48 @@ TEST(ClosedLoopErrors, OptionsAreValidated) {
   o = {};
   o.divergence_bound = std::nan("");
   expect_bad(o, "divergence bound must be > 0");
-  o = {};
-  o.rmse_begin = 100;
-  o.rmse_end = 50;
-  expect_bad(o, "RMSE window");
+}
+
+TEST(ControlMetrics, ValidateNamesTheField) {
+  auto expect_bad = [](ngrc::ControlMetrics m, const std::string& fragment) {
+    expect_input_error([&] { m.validate(); }, fragment);
+  };
+  EXPECT_NO_THROW(ngrc::ControlMetrics{}.validate());
+  ngrc::ControlMetrics m;
+  m.rmse_begin = 100;
+  m.rmse_end = 50;
+  expect_bad(m, "rmse_end must be in rmse_begin (100)..");
+  m = {};
+  m.rmse_begin = -1;
+  expect_bad(m, "rmse_begin must be in 0..");
+  m = {};
+  m.rmse_end = ngrc::kMaxRecordedSteps + 1;
+  expect_bad(m, "rmse_end must be in");
+  m = {};
+  m.settle_threshold = 0.0;
+  expect_bad(m, "settle_threshold must be finite and > 0");
+  m = {};
+  m.failure_threshold = std::nan("");
+  expect_bad(m, "failure_threshold must be finite and > 0");
+  m = {};
+  m.failure_band = -0.1;
+  expect_bad(m, "failure_band must be finite and >= 0");
+}
+
+TEST(ControlMetrics, FailedRunsAreNonFiniteOrAboveTheThreshold) {
+  const ngrc::ControlMetrics m;
+  EXPECT_FALSE(ngrc::is_failed_run(0.5, m));
+  EXPECT_FALSE(ngrc::is_failed_run(1e3, m));
+  EXPECT_TRUE(ngrc::is_failed_run(1e3 * (1 + 1e-15), m));
+  EXPECT_TRUE(ngrc::is_failed_run(INFINITY, m));
+  EXPECT_TRUE(ngrc::is_failed_run(std::nan(""), m));
+  ngrc::ControlMetrics strict;
+  strict.failure_threshold = 0.1;
+  EXPECT_TRUE(ngrc::is_failed_run(0.5, strict));
 }
 
 TEST(ClosedLoopErrors, ShapesMustFit) {
-  const auto target = ngrc::parse_target("fixed:2", henon(), paper_model().spec());
+  const auto target = ngrc::DesiredTrajectory::fixed_point(henon(), paper_model().spec(), 2);
   // x0 of the wrong dimension.
   try {
     (void)run(paper_model(), 0.5, target, Eigen::Vector3d(0, 0, 0));
@@ -483,7 +518,7 @@ TEST(ClosedLoopResult, FirstBelowSkipsIterationZero) {
 }
 
 TEST(ControlLoop, SteppingByHandEqualsRunClosedLoop) {
-  const auto target = ngrc::parse_target("orbit:4", henon(), paper_model().spec());
+  const auto target = ngrc::DesiredTrajectory::periodic_orbit(henon(), paper_model().spec(), 4, 0);
   Controller controller(paper_model(), Eigen::MatrixXd::Constant(1, 1, 0.7));
   const Eigen::Vector2d x0(-1.0, 0.0);
   ClosedLoopOptions o;

@@ -19,10 +19,10 @@
 #include <vector>
 
 #include "ngrc/core/closed_loop.hpp"
+#include "ngrc/core/desired_trajectory.hpp"
 #include "ngrc/core/model.hpp"
 #include "ngrc/core/orbits.hpp"
 #include "ngrc/core/plant.hpp"
-#include "ngrc/core/desired_trajectory.hpp"
 #include "ngrc/core/train.hpp"
 #include "test_helpers.hpp"
 
@@ -215,7 +215,7 @@ TEST_P(Conformance, SavedModelReloadsToBitIdenticalPredictions) {
   const auto r = ngrc::train_model(*plant_, options_);
   ASSERT_TRUE(r.ok());
   const auto path =
-      std::filesystem::temp_directory_path() /
+      std::filesystem::path(testing::TempDir()) /
       ("ngrc_conformance_" + case_name({GetParam(), 0}) + "_" + std::to_string(getpid()) + ".json");
   r.model->save(path);
   const ngrc::Model loaded = ngrc::Model::load(path);
@@ -250,7 +250,7 @@ TEST_P(Conformance, LearnedModelGivesEq10InClosedLoop) {
   Eigen::MatrixXd k = 0.6 * Eigen::MatrixXd::Identity(d, d);
   if (d > 1) k(0, 1) = 0.1;
   ngrc::Controller controller(model, k);
-  const auto target = ngrc::parse_target("fixed:1", *plant_, model.spec());
+  const auto target = ngrc::DesiredTrajectory::fixed_point(*plant_, model.spec(), 1);
   ngrc::ClosedLoopOptions o;
   o.steps = 60;
   o.history = ngrc::HistoryInit::warmup;  // a consistent delay line from any start

@@ -171,34 +171,4 @@ TEST(Controller, FewerOutputsThanControlsIsMinimumNorm) {
   EXPECT_NEAR(u[1], 1.5, 1e-15);
 }
 
-// ---- parse_gain ------------------------------------------------------------------------
-
-TEST(ParseGain, ScalarIsAMultipleOfTheIdentity) {
-  EXPECT_EQ(ngrc::parse_gain("0.9", 1, "--gain"), Eigen::MatrixXd::Constant(1, 1, 0.9));
-  EXPECT_EQ(ngrc::parse_gain("0.5", 2, "--gain"), 0.5 * Eigen::MatrixXd::Identity(2, 2));
-  EXPECT_EQ(ngrc::parse_gain("-0.25", 1, "--gain")(0, 0), -0.25);
-}
-
-TEST(ParseGain, MatrixRowsAreSeparatedBySemicolons) {
-  Eigen::MatrixXd k(2, 2);
-  k << 0.5, 0.1, 0.0, 0.3;
-  EXPECT_EQ(ngrc::parse_gain("0.5,0.1;0,0.3", 2, "--gain"), k);
-}
-
-TEST(ParseGain, ErrorsNameTheSourceAndText) {
-  auto bad = [](std::string_view text, int d, const std::string& fragment) {
-    expect_input_error([&] { (void)ngrc::parse_gain(text, d, "--gain"); }, fragment);
-  };
-  bad("0.5,0.1;0", 2, "--gain: '0.5,0.1;0' is not a square matrix");
-  bad("0.5,0.1", 2, "is not a square matrix");
-  bad("0.5,0.1;0,0.3", 1, "--gain: '0.5,0.1;0,0.3' is 2 x 2, but there are 1 output(s)");
-  bad("nan", 1, "--gain: 'nan' is not a finite number");
-  bad("inf", 1, "not a finite number");
-  bad("0.5,nan;0,1", 2, "not a finite number");
-  bad("abc", 1, "--gain: 'abc' is not a number");
-  bad("", 1, "is not a number");
-  bad("0.5;", 1, "is not a number");
-  bad("0.9x", 1, "is not a number");
-}
-
 }  // namespace

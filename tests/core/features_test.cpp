@@ -339,10 +339,10 @@ TEST(FeatureSpecJson, ErrorsNameTheFileAndKey) {
   expect_json_error(j, "missing key 'features.taps'");
   j = good;
   j["observed"] = "x";
-  expect_json_error(j, "key 'features.observed' has the wrong type");
+  expect_json_error(j, "key 'features.observed' must be an array of integers, got \"x\"");
   j = good;
   j["constant"] = 1;
-  expect_json_error(j, "key 'features.constant' has the wrong type");
+  expect_json_error(j, "key 'features.constant' must be true or false, got 1");
   j = good;
   j["outputs"] = {3};
   expect_json_error(j, "outputs [3] has component 3");
@@ -354,16 +354,16 @@ TEST(FeatureSpecJson, IntegerFieldsRejectFractionsAndBooleans) {
   ngrc::to_json(good, FeatureSpec{});
   auto j = good;
   j["taps"] = 2.5;
-  expect_json_error(j, "key 'features.taps' has the wrong type");
+  expect_json_error(j, "key 'features.taps' must be an integer, got 2.5");
   j = good;
   j["state_dim"] = true;
-  expect_json_error(j, "key 'features.state_dim' has the wrong type");
+  expect_json_error(j, "key 'features.state_dim' must be an integer, got true");
   j = good;
   j["observed"] = {0, 1.5};
-  expect_json_error(j, "key 'features.observed' has the wrong type");
+  expect_json_error(j, "key 'features.observed[1]' must be an integer, got 1.5");
   j = good;
   j["orders"] = {2.0};
-  expect_json_error(j, "key 'features.orders' has the wrong type");
+  expect_json_error(j, "key 'features.orders[0]' must be an integer, got 2.0");
 }
 
 }  // namespace

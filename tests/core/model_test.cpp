@@ -41,9 +41,9 @@ Model henon_model() {
 class ModelFiles : public testing::Test {
  protected:
   void SetUp() override {
-    dir_ =
-        fs::temp_directory_path() / ("ngrc_model_test_" + std::to_string(getpid()) + "_" +
-                                     testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ = fs::path(testing::TempDir()) /
+           ("ngrc_model_test_" + std::to_string(getpid()) + "_" +
+            testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::create_directories(dir_);
   }
   void TearDown() override { fs::remove_all(dir_); }
@@ -252,7 +252,8 @@ TEST_F(ModelFiles, WrongFormatVersionOrKeys) {
   expect_load_error(write("training.json", j.dump()), "key 'training' must be an object");
   j = good_json();
   j["training"]["seed"] = "abc";
-  expect_load_error(write("seed.json", j.dump()), "key 'training' has a value of the wrong type");
+  expect_load_error(write("seed.json", j.dump()),
+                    "key 'training.seed' must be an integer, got \"abc\"");
   j = good_json();
   j["features"]["taps"] = 2.5;
   expect_load_error(write("taps.json", j.dump()), "features.taps");
@@ -267,7 +268,8 @@ TEST_F(ModelFiles, WrongShapes) {
   expect_load_error(write("cols.json", j.dump()), "weights row 0 must hold 7 numbers");
   j = good_json();
   j["weights"][0][2] = "zero";
-  expect_load_error(write("nan.json", j.dump()), "weights[0][2] is not a number");
+  expect_load_error(write("nan.json", j.dump()),
+                    "key 'weights[0][2]' must be a number, got \"zero\"");
   j = good_json();
   j["feature_names"].erase(0);
   expect_load_error(write("names6.json", j.dump()), "6 feature names for 7 features");
@@ -282,6 +284,168 @@ TEST_F(ModelFiles, WrongShapes) {
   ASSERT_NE(pos, std::string::npos);
   text.replace(pos, 4, "NaN");
   expect_load_error(write("nantext.json", text), "malformed JSON");
+}
+
+// ---- hostile model files (issue 6) ------------------------------------------------
+
+// Regression: a value nested 100 000 deep overflowed the stack (exit 139)
+// while the error message printed it.
+TEST_F(ModelFiles, DeepNestingIsRefusedWithAShortMessage) {
+  const int depth = 100000;
+  std::string deep = std::string(depth, '[') + std::string(depth, ']');
+  std::string text = good_text();
+  text.insert(text.rfind('}'), ", \"deep\": " + deep);
+  const fs::path p = write("deep.json", text);
+  try {
+    (void)Model::load(p);
+    ADD_FAILURE();
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("nested deeper than 64 levels"), std::string::npos) << what.substr(0, 300);
+    EXPECT_LT(what.size(), 300U);
+  }
+  // 64 levels are fine for the parser (and then refused as an unknown key).
+  text = good_text();
+  text.insert(text.rfind('}'), ", \"deep\": " + std::string(63, '[') + std::string(63, ']'));
+  expect_load_error(write("deep63.json", text), "unknown key 'deep'");
+}
+
+TEST_F(ModelFiles, MessagesNeverDumpAWholeValue) {
+  auto j = good_json();
+  j["format"] = std::string(100000, 'f');
+  const fs::path p = write("long.json", j.dump());
+  try {
+    (void)Model::load(p);
+    ADD_FAILURE();
+  } catch (const InputError& e) {
+    EXPECT_LT(std::string(e.what()).size(), 300U);
+    EXPECT_NE(std::string(e.what()).find("fff..."), std::string::npos) << e.what();
+  }
+  j = good_json();
+  j["weights"][0][1] = nlohmann::json::array({std::vector<double>(50000, 1.0)});
+  try {
+    (void)Model::load(write("array.json", j.dump()));
+    ADD_FAILURE();
+  } catch (const InputError& e) {
+    EXPECT_LT(std::string(e.what()).size(), 300U);
+    EXPECT_NE(std::string(e.what()).find("weights[0][1]' must be a number, got an array"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+// Regression: 1e999 came out as raw nlohmann text without file or line.
+TEST_F(ModelFiles, AnOutOfRangeNumberNamesFileAndLine) {
+  std::string text = good_text();
+  const auto pos = text.find("-1.4");
+  ASSERT_NE(pos, std::string::npos);
+  const auto line = 1 + std::count(text.begin(), text.begin() + static_cast<long>(pos), '\n');
+  text.replace(pos, 4, "1e999");
+  const fs::path p = write("huge.json", text);
+  expect_load_error(p, p.string() + ":" + std::to_string(line) +
+                           ": number 1e999 is beyond the range of a double");
+  // An underflow to zero is a representable reading and accepted.
+  text = good_text();
+  text.replace(text.find("-1.4"), 4, "-1e-400");
+  const Model m = Model::load(write("tiny.json", text));
+  EXPECT_EQ(m.weights()(0, 4), 0.0);
+}
+
+// Regression: unknown keys inside "training" were accepted.
+TEST_F(ModelFiles, UnknownKeysAreRefusedEverywhere) {
+  auto j = good_json();
+  j["training"]["bogus"] = 1;
+  expect_load_error(write("t.json", j.dump()), "unknown key 'training.bogus'");
+  j = good_json();
+  j["features"]["bogus"] = 1;
+  expect_load_error(write("f.json", j.dump()), "unknown key 'features.bogus'");
+}
+
+// Regression: "seed": -1 became 2^64 - 1, 2.5 became 2, duplicates were merged.
+TEST_F(ModelFiles, IntegersAreExactAndInRange) {
+  auto j = good_json();
+  j["training"]["seed"] = -1;
+  expect_load_error(write("neg.json", j.dump()),
+                    "key 'training.seed' must be in 0..18446744073709551615, got -1");
+  j["training"]["seed"] = 2.5;
+  expect_load_error(write("frac.json", j.dump()),
+                    "key 'training.seed' must be an integer, got 2.5");
+  j["training"]["seed"] = 18446744073709551615ULL;
+  EXPECT_EQ(Model::load(write("max.json", j.dump())).info().seed, 18446744073709551615ULL);
+  j = good_json();
+  j["training"]["train_points"] = 2.5;
+  expect_load_error(write("tp.json", j.dump()),
+                    "key 'training.train_points' must be an integer, got 2.5");
+  j = good_json();
+  j["training"]["train_points"] = true;
+  expect_load_error(write("tpb.json", j.dump()), "must be an integer, got true");
+  // Regression: the value was narrowed before the check ("got -2147483648").
+  j = good_json();
+  j["features"]["taps"] = 2147483648LL;
+  expect_load_error(write("taps.json", j.dump()),
+                    "key 'features.taps' must be in 1..2147483647, got 2147483648");
+  j = good_json();
+  j["features"]["observed"] = {0, 4294967296LL};
+  expect_load_error(write("obs.json", j.dump()), "got 4294967296");
+  j = good_json();
+  j["training"]["alpha_mode"] = "sometimes";
+  expect_load_error(write("mode.json", j.dump()), "'training.alpha_mode' must be \"fixed\" or");
+}
+
+TEST_F(ModelFiles, DuplicateKeysAreRefusedWithTheirLine) {
+  const std::string text = good_text();
+  std::string dup = text;
+  dup.insert(1, "\n  \"format\": \"ngrc-model\",");  // line 2, before the original
+  const fs::path p = write("dup.json", dup);
+  expect_load_error(p, "duplicate key 'format'");
+  // Inside a nested object, also when spelled with an escape.
+  auto j = good_json();
+  std::string nested = j.dump();
+  nested.replace(nested.find("\"seed\""), 6, "\"seed\":1,\"se\\u0065d\"");
+  expect_load_error(write("dup2.json", nested), "duplicate key 'seed'");
+  // The same key in different objects is fine.
+  EXPECT_NO_THROW((void)Model::load(write("ok.json", text)));
+}
+
+TEST_F(ModelFiles, InvalidUtf8IsAClearError) {
+  auto j = good_json();
+  j["training"]["plant"] = "henon";
+  std::string text = j.dump(2);
+  const auto pos = text.find("\"henon\"");
+  const auto line = 1 + std::count(text.begin(), text.begin() + static_cast<long>(pos), '\n');
+  text.replace(pos, 7, "\"hen\xff\xfeon\"");
+  const fs::path p = write("utf8.json", text);
+  expect_load_error(p, p.string() + ":" + std::to_string(line) + ": invalid UTF-8 in a string");
+  // Overlong encodings and lone surrogates are not UTF-8 either.
+  std::string overlong = j.dump();
+  overlong.replace(overlong.find("\"henon\""), 7, "\"\xc0\xaf\"");
+  expect_load_error(write("overlong.json", overlong), "invalid UTF-8");
+  std::string surrogate = j.dump();
+  surrogate.replace(surrogate.find("\"henon\""), 7, "\"\xed\xa0\x80\"");
+  expect_load_error(write("surrogate.json", surrogate), "invalid UTF-8");
+  // Valid multi-byte text is fine (and refused only as an unknown plant elsewhere).
+  std::string fine = j.dump();
+  fine.replace(fine.find("\"henon\""), 7, "\"h\xc3\xa9non\"");
+  EXPECT_EQ(Model::load(write("fine.json", fine)).info().plant, "h\xc3\xa9non");
+}
+
+TEST_F(ModelFiles, TheRecordedPlantRoundTripsAndMayBeEmpty) {
+  Model m = henon_model();
+  m.save(dir_ / "henon.json");
+  EXPECT_EQ(Model::load(dir_ / "henon.json").info().plant, "henon");
+  const Model anonymous(FeatureSpec{}, m.weights(), kNames, ngrc::TrainingInfo{});
+  anonymous.save(dir_ / "anonymous.json");
+  const Model loaded = Model::load(dir_ / "anonymous.json");
+  EXPECT_TRUE(loaded.info().plant.empty());
+  // A file without a training block records no plant either.
+  auto j = good_json();
+  j.erase("training");
+  EXPECT_TRUE(Model::load(write("bare.json", j.dump())).info().plant.empty());
+  // An infinite condition number is written as null and read back.
+  ngrc::TrainingInfo info;
+  info.condition_number = INFINITY;
+  Model(FeatureSpec{}, m.weights(), kNames, info).save(dir_ / "inf.json");
+  EXPECT_EQ(Model::load(dir_ / "inf.json").info().condition_number, INFINITY);
 }
 
 }  // namespace

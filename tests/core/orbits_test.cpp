@@ -12,6 +12,10 @@
 #include <array>
 #include <cmath>
 #include <complex>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
 
 #include "ngrc/core/error.hpp"
 #include "ngrc/core/plants/henon.hpp"
@@ -78,13 +82,19 @@ TEST(OrbitOptions, ValidateNamesTheField) {
   };
   expect_bad([](auto& o) { o.period = 0; }, "period must be in 1..64, got 0");
   expect_bad([](auto& o) { o.period = 65; }, "period must be in 1..64, got 65");
-  expect_bad([](auto& o) { o.starts = 0; }, "starts must be >= 1");
-  expect_bad([](auto& o) { o.max_iterations = 0; }, "max_iterations must be >= 1");
-  expect_bad([](auto& o) { o.tolerance = 0.0; }, "tolerance must be > 0");
-  expect_bad([](auto& o) { o.tolerance = std::nan(""); }, "tolerance must be > 0");
-  expect_bad([](auto& o) { o.distinct = -1.0; }, "distinct must be > 0");
-  expect_bad([](auto& o) { o.box_margin = -0.1; }, "box_margin must be >= 0");
-  expect_bad([](auto& o) { o.box_margin = std::nan(""); }, "box_margin must be >= 0");
+  expect_bad([](auto& o) { o.starts = 0; }, "starts must be in 1..1000000, got 0");
+  // Regression: starts had no upper bound (2147483647 ran for minutes).
+  expect_bad([](auto& o) { o.starts = 2147483647; },
+             "starts must be in 1..1000000, got 2147483647");
+  expect_bad([](auto& o) { o.starts = ngrc::kMaxOrbitStarts + 1; }, "starts must be in 1..");
+  expect_bad([](auto& o) { o.max_iterations = 0; }, "max_iterations must be in 1..10000, got 0");
+  expect_bad([](auto& o) { o.max_iterations = 10001; }, "max_iterations must be in 1..10000");
+  expect_bad([](auto& o) { o.tolerance = 0.0; }, "tolerance must be finite and > 0");
+  expect_bad([](auto& o) { o.tolerance = std::nan(""); }, "tolerance must be finite and > 0");
+  expect_bad([](auto& o) { o.distinct = -1.0; }, "distinct must be finite and > 0");
+  expect_bad([](auto& o) { o.box_margin = -0.1; }, "box_margin must be finite and >= 0");
+  expect_bad([](auto& o) { o.box_margin = std::nan(""); }, "box_margin must be finite and >= 0");
+  expect_bad([](auto& o) { o.box_margin = INFINITY; }, "box_margin must be finite and >= 0");
 }
 
 // ---- fixed points -----------------------------------------------------------------
@@ -204,6 +214,74 @@ TEST(HenonOrbits, OtherParametersMoveTheFixedPoints) {
   EXPECT_NEAR(orbits[0].points(0, 0), (-0.8 + disc) / 2.4, 1e-13);
   EXPECT_NEAR(orbits[1].points(0, 0), (-0.8 - disc) / 2.4, 1e-13);
   EXPECT_NEAR(orbits[1].points(0, 1), 0.2 * (-0.8 - disc) / 2.4, 1e-13);
+}
+
+}  // namespace
+
+namespace {
+
+// A linear contraction F(x) = x / 2 in R^d that records where Newton starts
+// (the first Jacobian evaluation of every start is at the start itself).
+class RecordingContraction final : public ngrc::Plant {
+ public:
+  explicit RecordingContraction(int d) : d_(d) {}
+  mutable std::vector<std::vector<double>> jacobian_points;
+  [[nodiscard]] std::unique_ptr<Plant> clone() const override {
+    return std::make_unique<RecordingContraction>(d_);
+  }
+  [[nodiscard]] std::string_view name() const override { return "contraction"; }
+  [[nodiscard]] int state_dim() const override { return d_; }
+  [[nodiscard]] int control_dim() const override { return 1; }
+  [[nodiscard]] std::vector<std::string> state_names() const override {
+    std::vector<std::string> n;
+    for (int k = 0; k < d_; ++k) n.push_back("x" + std::to_string(k));
+    return n;
+  }
+  [[nodiscard]] std::vector<ngrc::PlantParameter> parameters() const override { return {}; }
+  void step(std::span<const double> x, std::span<const double>,
+            std::span<double> next) const noexcept override {
+    for (int k = 0; k < d_; ++k)
+      next[static_cast<std::size_t>(k)] = 0.5 * x[static_cast<std::size_t>(k)];
+  }
+  void jacobian(std::span<const double> x, std::span<const double>, std::span<double> d_state,
+                std::span<double> d_control) const override {
+    jacobian_points.emplace_back(x.begin(), x.end());
+    std::fill(d_state.begin(), d_state.end(), 0.0);
+    for (int k = 0; k < d_; ++k) d_state[static_cast<std::size_t>(k * d_ + k)] = 0.5;
+    std::fill(d_control.begin(), d_control.end(), 0.0);
+  }
+  [[nodiscard]] ngrc::Region sampling_region() const override {
+    return ngrc::Region::box(std::vector<double>(static_cast<std::size_t>(d_), -1.0),
+                             std::vector<double>(static_cast<std::size_t>(d_), 1.0));
+  }
+
+ private:
+  int d_;
+};
+
+// Regression: the Halton bases were kPrimes[k % 16], so in 17 dimensions
+// components 0 and 16 shared base 2 and every starting point had x0 == x16.
+TEST(OrbitSearch, EveryComponentHasItsOwnHaltonBase) {
+  const RecordingContraction plant(20);
+  ngrc::OrbitOptions o;
+  o.starts = 64;
+  const auto orbits = ngrc::find_periodic_orbits(plant, o);
+  ASSERT_EQ(orbits.size(), 1U);  // the fixed point 0
+  EXPECT_LE(orbits[0].points.cwiseAbs().maxCoeff(), 1e-12);
+  // The first Jacobian call of each start is at the start: collect them.
+  std::vector<std::vector<double>> starts;
+  for (const auto& p : plant.jacobian_points) {
+    if (starts.empty() || std::abs(p[0]) > 1e-9) starts.push_back(p);
+  }
+  ASSERT_GE(starts.size(), 32U);
+  for (int a = 0; a < 20; ++a) {
+    for (int b = a + 1; b < 20; ++b) {
+      int same = 0;
+      for (const auto& s : starts)
+        same += s[static_cast<std::size_t>(a)] == s[static_cast<std::size_t>(b)];
+      EXPECT_LT(same, static_cast<int>(starts.size()) / 2) << "components " << a << " and " << b;
+    }
+  }
 }
 
 }  // namespace

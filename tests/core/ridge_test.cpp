@@ -118,10 +118,10 @@ TEST(RidgeStatus, CollinearFeaturesAreRankDeficient) {
 TEST(FitStatusNames, RoundTripAndUnknownThrows) {
   for (FitStatus s :
        {FitStatus::ok, FitStatus::rank_deficient, FitStatus::non_finite, FitStatus::no_data}) {
-    EXPECT_EQ(ngrc::fit_status_from_string(ngrc::to_string(s)), s);
+    EXPECT_EQ(ngrc::enum_from_name<FitStatus>(ngrc::enum_name(s)), s);
   }
   EXPECT_EQ(ngrc::to_string(FitStatus::rank_deficient), "rank_deficient");
-  EXPECT_THROW((void)ngrc::fit_status_from_string("singular"), InputError);
+  EXPECT_THROW((void)ngrc::enum_from_name<FitStatus>("singular"), InputError);
 }
 
 // ---- alpha = 0: exact recovery ------------------------------------------------

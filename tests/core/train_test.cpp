@@ -41,7 +41,7 @@ TEST(TrainOptions, ValidateNamesTheField) {
   expect_invalid(o, "alpha_max must be > 0");
   o = {};
   o.data.train_points = 0;
-  expect_invalid(o, "points (M_train) must be >= 1");
+  expect_invalid(o, "points (M_train) must be in 1..10000000, got 0");
   o = {};
   o.features.orders = {1};
   expect_invalid(o, "orders [1] must each be in 2..8");

@@ -47,10 +47,10 @@ void expect_invalid(const TrainingDataOptions& o, const std::string& fragment,
 TEST(TrainingDataOptions, ValidateNamesTheField) {
   TrainingDataOptions o;
   o.train_points = 0;
-  expect_invalid(o, "points (M_train) must be >= 1, got 0");
+  expect_invalid(o, "points (M_train) must be in 1..10000000, got 0");
   o = {};
   o.test_points = -1;
-  expect_invalid(o, "test points (M_test) must be >= 0, got -1");
+  expect_invalid(o, "test_points (M_test) must be in 0..10000000, got -1");
   o = {};
   o.sigma_u = -0.1;
   expect_invalid(o, "sigma_u must be finite and >= 0, got -0.1");
@@ -68,7 +68,53 @@ TEST(TrainingDataOptions, ValidateNamesTheField) {
   expect_invalid(o, "noise sigma must be finite and >= 0");
   o = {};
   o.max_restarts = -1;
-  expect_invalid(o, "max_restarts must be >= 0, got -1");
+  expect_invalid(o, "max_restarts must be in 0..10000000, got -1");
+  o = {};
+  o.max_restarts = ngrc::kMaxRestarts + 1;
+  expect_invalid(o, "max_restarts must be in 0..10000000");
+}
+
+// Regression: `ngrc train --test-points 2147483647` (and --points near
+// INT_MAX) overflowed the int sum M_train + M_test + warm-up and crashed
+// (exit 139). The counts are capped and the arithmetic is 64-bit.
+TEST(TrainingDataOptions, CountsNearIntMaxAreRefusedNotACrash) {
+  const ngrc::HenonMap plant({}, false);
+  const FeatureSpec spec;
+  auto expect_refused = [&](TrainingDataOptions o, const std::string& fragment) {
+    ngrc::Rng rng(1);
+    expect_input_error([&] { (void)ngrc::generate_training_data(plant, spec, o, rng); }, fragment);
+  };
+  TrainingDataOptions o;
+  o.test_points = 2147483647;
+  expect_refused(o, "test_points (M_test) must be in 0..10000000, got 2147483647");
+  o = {};
+  o.train_points = 2147483647;
+  expect_refused(o, "points (M_train) must be in 1..10000000, got 2147483647");
+  o = {};
+  o.train_points = 2147483647 - 5;
+  o.test_points = 10;
+  expect_refused(o, "got 2147483642");
+  o = {};
+  o.train_points = ngrc::kMaxTrainPoints + 1;
+  expect_refused(o, "points (M_train) must be in 1..");
+}
+
+TEST(TrainingDataOptions, TheDatasetSizeIsCappedForWideFeatures) {
+  const ngrc::HenonMap plant({}, false);
+  FeatureSpec wide;
+  wide.taps = 10;
+  wide.orders = {2, 3};  // 20 linear inputs: 1 + 1 + 20 + 210 + 1540 features
+  TrainingDataOptions o;
+  o.train_points = ngrc::kMaxTrainPoints;
+  o.test_points = ngrc::kMaxTestPoints;
+  expect_input_error([&] { o.validate(plant, wide); },
+                     "points (10000000) + test_points (10000000) with");
+  // Both counts at their caps with the paper's features fit (2e8 values).
+  EXPECT_NO_THROW(o.validate(plant, FeatureSpec{}));
+  // The sum is computed in 64 bits: each count alone is in range.
+  o.train_points = 2;
+  o.test_points = 3;
+  EXPECT_NO_THROW(o.validate(plant, wide));
 }
 
 TEST(TrainingDataOptions, SpecMustFitThePlant) {

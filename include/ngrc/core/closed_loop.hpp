@@ -21,39 +21,90 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <span>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "ngrc/core/controller.hpp"
+#include "ngrc/core/desired_trajectory.hpp"
+#include "ngrc/core/enum_names.hpp"
 #include "ngrc/core/features.hpp"
+#include "ngrc/core/fields.hpp"
 #include "ngrc/core/model.hpp"
 #include "ngrc/core/plant.hpp"
 #include "ngrc/core/random.hpp"
-#include "ngrc/core/desired_trajectory.hpp"
 
 namespace ngrc {
 
 enum class HistoryInit { hold, warmup };
-[[nodiscard]] std::string_view to_string(HistoryInit init);
-[[nodiscard]] HistoryInit history_init_from_string(std::string_view name);
+template <>
+struct EnumNames<HistoryInit> {
+  static constexpr std::array<std::pair<HistoryInit, std::string_view>, 2> list{
+      {{HistoryInit::hold, "hold"}, {HistoryInit::warmup, "warmup"}}};
+};
 
 enum class RunStatus { ok, diverged };
-[[nodiscard]] std::string_view to_string(RunStatus status);
+template <>
+struct EnumNames<RunStatus> {
+  static constexpr std::array<std::pair<RunStatus, std::string_view>, 2> list{
+      {{RunStatus::ok, "ok"}, {RunStatus::diverged, "diverged"}}};
+};
+/// enum_name(status), for callers that print a status.
+[[nodiscard]] inline std::string_view to_string(RunStatus status) {
+  return enum_name(status);
+}
+[[nodiscard]] inline std::string_view to_string(HistoryInit init) {
+  return enum_name(init);
+}
 
 /// The longest run ClosedLoopOptions accepts: run_closed_loop records every
 /// state, u and Y_des (about 0.5 GB for a 2-state plant at this length).
 inline constexpr int kMaxRecordedSteps = 10'000'000;
+
+/// How a control run is scored, defined once for the CLI, the experiments and
+/// the paper's report:
+///  - RMSE: sqrt(mean |Y_i - Y_des,i|^2) over iterations rmse_begin..rmse_end
+///    (inclusive) and all output components;
+///  - settling: the first iteration i >= 1 whose relative error
+///    |Y_i - Y_des,i| / |Y_des,i| is below settle_threshold (the paper's 1 %);
+///  - failure: an RMSE that is not finite or exceeds failure_threshold (a run
+///    that diverged has no RMSE and fails too); failure rates count the runs
+///    with |K| <= failure_band.
+struct ControlMetrics {
+  int rmse_begin = 50;             ///< first iteration of the RMSE window
+  int rmse_end = 150;              ///< last iteration of the RMSE window (inclusive)
+  double settle_threshold = 0.01;  ///< relative error counted as settled below this
+  double failure_threshold = 1e3;  ///< an RMSE above this (or non-finite) is a failed run
+  double failure_band = 0.9;       ///< failure rates count runs with |K| <= this
+  template <class V>
+  void visit_fields(V& v) {
+    v("rmse_begin", rmse_begin, Limits{0, kMaxRecordedSteps}, "first iteration of the RMSE window");
+    v("rmse_end", rmse_end, Limits{0, kMaxRecordedSteps},
+      "last iteration of the RMSE window (inclusive)");
+    v("settle_threshold", settle_threshold, kPositive,
+      "relative error below which a run has settled");
+    v("failure_threshold", failure_threshold, kPositive,
+      "an RMSE above this (or non-finite) is a failed run");
+    v("failure_band", failure_band, kNonNegative, "failure rates count runs with |K| <= this");
+  }
+  /// Throws InputError naming the field (rmse_end < rmse_begin, a window
+  /// outside 0..kMaxRecordedSteps, a threshold that is not finite and > 0).
+  void validate() const;
+};
+
+/// True for a failed run: `rmse` not finite or above metrics.failure_threshold.
+[[nodiscard]] bool is_failed_run(double rmse, const ControlMetrics& metrics) noexcept;
 
 struct ClosedLoopOptions {
   int steps = 150;                    ///< N: iterations 0..N are recorded
   std::vector<double> process_noise;  ///< sigma_d per state component (empty: none)
   double divergence_bound = 1e3;      ///< |X_k| beyond this counts as diverged
   HistoryInit history = HistoryInit::hold;
-  int rmse_begin = 50;     ///< first iteration of the RMSE window
-  int rmse_end = 150;      ///< last iteration of the RMSE window (inclusive)
   std::uint64_t seed = 1;  ///< seeds the process noise
   /// Throws InputError naming the field; `plant` checks process_noise's size.
   void validate(const Plant& plant) const;
@@ -73,17 +124,35 @@ struct ClosedLoopResult {
   /// sqrt(mean |Y_i - Y_des,i|^2) over iterations begin..end inclusive (per
   /// output component), if the run recorded all of them.
   [[nodiscard]] std::optional<double> rmse(int begin, int end) const;
+  /// The RMSE over the metrics' window (see ControlMetrics).
+  [[nodiscard]] std::optional<double> rmse(const ControlMetrics& metrics) const {
+    return rmse(metrics.rmse_begin, metrics.rmse_end);
+  }
+  /// first_below(metrics.settle_threshold).
+  [[nodiscard]] std::optional<int> settled_at(const ControlMetrics& metrics) const {
+    return first_below(metrics.settle_threshold);
+  }
 };
 
 /// The closed loop as a stepper with preallocated workspace: step() does the
 /// features, F_hat, the control law and the plant step, without allocation.
+///
+/// The loop owns what it uses: a clone of the plant, a copy of the controller
+/// (which holds its own copy of the model) and of the desired trajectory, so
+/// that temporaries passed to the constructor cannot dangle.
 class ControlLoop {
  public:
   /// Throws InputError if the model does not fit the plant, the target's
   /// dimension is not the model's output dimension, or x0 has the wrong size.
-  ControlLoop(const Plant& plant, const Model& model, Controller& controller,
+  /// `model` must be the controller's (it is checked against the plant).
+  ControlLoop(const Plant& plant, const Model& model, const Controller& controller,
               const DesiredTrajectory& target, std::span<const double> x0,
               const ClosedLoopOptions& options);
+  ControlLoop(const ControlLoop& other);
+  ControlLoop& operator=(const ControlLoop& other);
+  ControlLoop(ControlLoop&&) noexcept = default;
+  ControlLoop& operator=(ControlLoop&&) noexcept = default;
+  ~ControlLoop() = default;
 
   /// Advances one iteration; returns false (and stays put) once diverged.
   bool step() noexcept;
@@ -94,10 +163,9 @@ class ControlLoop {
   [[nodiscard]] bool diverged() const { return diverged_; }
 
  private:
-  const Plant* plant_;
-  const Model* model_;
-  Controller* controller_;
-  const DesiredTrajectory* target_;
+  std::unique_ptr<Plant> plant_;
+  Controller controller_;
+  DesiredTrajectory target_;
   FeatureBuilder builder_;
   ObservationHistory history_;
   std::vector<double> sigma_;
@@ -112,7 +180,7 @@ class ControlLoop {
 
 /// Runs `options.steps` iterations from x0 and records everything.
 [[nodiscard]] ClosedLoopResult run_closed_loop(const Plant& plant, const Model& model,
-                                               Controller& controller,
+                                               const Controller& controller,
                                                const DesiredTrajectory& target,
                                                std::span<const double> x0,
                                                const ClosedLoopOptions& options);

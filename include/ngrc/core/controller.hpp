@@ -28,13 +28,16 @@ struct ControllerOptions {
   double max_condition = 1e10;       ///< largest usable condition number of W_u
 };
 
+/// The controller keeps its own copy of the model (a spec and a small weight
+/// matrix), so `Controller c(model.perturbed(...), K)` is safe.
 class Controller {
  public:
   /// `gain` is K, d_out x d_out (1 x 1 for a single output). Throws
   /// InputError for a K of the wrong shape or with non-finite entries, and for
   /// a W_u too small or too ill-conditioned to act through.
-  Controller(const Model& model, Eigen::MatrixXd gain, ControllerOptions options = {});
+  Controller(Model model, Eigen::MatrixXd gain, ControllerOptions options = {});
 
+  [[nodiscard]] const Model& model() const { return model_; }
   [[nodiscard]] const Eigen::MatrixXd& gain() const { return k_; }
   [[nodiscard]] const Eigen::MatrixXd& control_pseudo_inverse() const { return pinv_; }
   [[nodiscard]] double control_condition_number() const { return condition_; }
@@ -46,17 +49,12 @@ class Controller {
                std::span<double> u) noexcept;
 
  private:
-  const Model* model_;
+  Model model_;
   Eigen::MatrixXd k_;     // d_out x d_out
   Eigen::MatrixXd pinv_;  // d_u x d_out
   double condition_ = 1.0;
   std::vector<double> f_hat_;     // scratch, d_out
   std::vector<double> residual_;  // scratch, d_out
 };
-
-/// Parses a gain: one number ("0.9") for K = k I, or a row-major matrix with
-/// rows separated by ';' ("0.5,0.1;0,0.3"). `what` names the source in errors.
-[[nodiscard]] Eigen::MatrixXd parse_gain(std::string_view text, int output_dim,
-                                         std::string_view what);
 
 }  // namespace ngrc

@@ -2,6 +2,10 @@
 // a periodic orbit, an arbitrary repeating sequence, or a sequence read from a
 // CSV file. All of them repeat: Y_des,i is point (i mod n) of the sequence, so
 // the first listed value is Y_des,0.
+//
+// This header holds the trajectories as data. The text syntax of the CLI and
+// the experiment files (fixed:N, orbit:P@J, seq:..., file:PATH) is parsed in
+// ngrc/experiments/target_syntax.hpp.
 #pragma once
 
 #include <Eigen/Core>
@@ -36,9 +40,19 @@ class DesiredTrajectory {
             static_cast<std::size_t>(output_dim())};
   }
 
-  /// Reads a CSV of one row per point and one column per output. A first line
-  /// that is not numeric is taken as a header; blank lines and lines starting
-  /// with '#' are skipped. Errors name the file and the line.
+  /// The `number`-th fixed point of `plant` (1-based, in the order of
+  /// orbits.hpp), projected on the outputs of `spec`: a sequence of one point.
+  /// Throws InputError if the plant has fewer fixed points.
+  static DesiredTrajectory fixed_point(const Plant& plant, const FeatureSpec& spec, int number);
+  /// The first period-`period` orbit of `plant` (orbits.hpp), projected on the
+  /// outputs of `spec`, starting at its point `phase` (0 <= phase < period): Y_des,0
+  /// is point phase, Y_des,1 point phase + 1, ... Throws InputError for a period
+  /// outside 1..kMaxOrbitPeriod, a phase outside 0..period-1 or no such orbit.
+  static DesiredTrajectory periodic_orbit(const Plant& plant, const FeatureSpec& spec, int period,
+                                          int phase);
+
+  /// Reads a CSV (csv.hpp) of one row per point and one column per output;
+  /// an optional header is a line of names. Errors name the file and line.
   static DesiredTrajectory from_csv(const std::filesystem::path& path, int output_dim);
 
  private:
@@ -46,20 +60,5 @@ class DesiredTrajectory {
   std::vector<double> row_major_;
   std::string description_;
 };
-
-/// Parses a target specification for `plant` and `spec` (Y = the outputs):
-///   fixed:N      the N-th fixed point (1-based, in the order of orbits.hpp)
-///   orbit:P[@J]  the first period-P orbit, starting from its J-th point (1-based)
-///   seq:v1,v2,…  the values in order (for several outputs: points separated
-///                by ';', components by ',')
-///   file:PATH    a CSV file (see from_csv)
-/// Throws InputError naming the specification.
-[[nodiscard]] DesiredTrajectory parse_target(std::string_view text, const Plant& plant,
-                                             const FeatureSpec& spec);
-
-/// Parses a start state: "fixed:N" (the N-th fixed point) or comma-separated
-/// values, one per state component. `what` names the source (e.g. "--x0").
-[[nodiscard]] Eigen::VectorXd parse_state(std::string_view text, const Plant& plant,
-                                          std::string_view what);
 
 }  // namespace ngrc

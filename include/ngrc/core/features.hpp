@@ -20,7 +20,15 @@
 
 #include <nlohmann/json_fwd.hpp>
 
+#include "ngrc/core/fields.hpp"
+
 namespace ngrc {
+
+/// Caps of FeatureSpec (validate): the delay line holds at most
+/// kMaxFeatureHistory observations, O_total at most kMaxFeatures entries.
+inline constexpr int kMaxFeatureHistory = 1'000'000;
+inline constexpr int kMaxFeatures = 100'000;
+inline constexpr int kMaxMonomialOrder = 8;
 
 struct FeatureSpec {
   int state_dim = 2;                ///< d_s: dimension of the plant state
@@ -32,6 +40,19 @@ struct FeatureSpec {
   std::vector<int> orders{2};       ///< monomial orders of O_nonlin (each >= 2)
   bool constant = true;             ///< include the constant feature c
   double constant_value = 1.0;      ///< c
+
+  /// The settings a user chooses; state_dim and control_dim come from the
+  /// plant and are not visited.
+  template <class V>
+  void visit_fields(V& v) {
+    v("observed", observed, kNonNegative, "observed state components (inputs X)");
+    v("outputs", outputs, kNonNegative, "predicted and controlled components (Y)");
+    v("taps", taps, Limits{1, kMaxFeatureHistory}, "time-delay taps k");
+    v("skip", skip, Limits{1, kMaxFeatureHistory}, "tap spacing s");
+    v("orders", orders, Limits{2, kMaxMonomialOrder}, "monomial orders of O_nonlin");
+    v("constant", constant, kAny, "include the constant feature c");
+    v("constant_value", constant_value, kAny, "c");
+  }
 
   /// Throws InputError naming the field and its value.
   void validate() const;

@@ -26,7 +26,7 @@ namespace ngrc {
 
 /// How a model was trained; stored with it and echoed in summaries.
 struct TrainingInfo {
-  std::string plant;              ///< registry name of the plant trained on
+  std::string plant;              ///< registry name of the plant trained on ("": none recorded)
   ParameterMap plant_parameters;  ///< its parameter values
   std::uint64_t seed = 0;
   int train_points = 0;
@@ -80,6 +80,11 @@ class Model {
   /// Writes atomically (temporary file, then rename).
   void save(const std::filesystem::path& path) const;
   /// Throws InputError naming the file (and line, for a JSON syntax error).
+  /// The text is checked before it is parsed: valid UTF-8, at most 64 levels
+  /// of nesting, finite numbers, no repeated key in an object. Every key is
+  /// known (unknown ones, also inside "training", are errors), integers are
+  /// JSON integers checked in range before narrowing, and messages quote at
+  /// most ~60 characters of a value.
   [[nodiscard]] static Model load(const std::filesystem::path& path);
 
  private:

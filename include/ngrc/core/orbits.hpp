@@ -21,13 +21,22 @@
 
 namespace ngrc {
 
+/// Documented caps of OrbitOptions (validate() refuses larger values): the
+/// work is starts x max_iterations x period map evaluations.
+inline constexpr int kMaxOrbitPeriod = 64;
+inline constexpr int kMaxOrbitStarts = 1'000'000;
+inline constexpr int kMaxOrbitIterations = 10'000;
+
 struct OrbitOptions {
-  int period = 1;            ///< n: the minimal period sought
-  int starts = 1024;         ///< Newton starting points (Halton points in the search box)
+  int period = 1;            ///< n: the minimal period sought (1..kMaxOrbitPeriod)
+  int starts = 1024;         ///< Newton starting points (Halton points in the search box; one
+                             ///< prime base per state component), 1..kMaxOrbitStarts
   double box_margin = 0.5;   ///< the sampling region's bounding box, widened by this fraction
   int max_iterations = 60;   ///< Newton iterations per start
   double tolerance = 1e-13;  ///< |F^n(x) - x| accepted as converged
   double distinct = 1e-7;    ///< points closer than this are the same
+  /// Throws InputError naming the field, e.g. "starts must be in 1..1000000,
+  /// got 2147483647" (callers prefix the flag or key).
   void validate() const;
 };
 
@@ -44,5 +53,11 @@ struct PeriodicOrbit {
 /// points, in the documented order.
 [[nodiscard]] std::vector<PeriodicOrbit> find_periodic_orbits(const Plant& plant,
                                                               const OrbitOptions& options);
+
+/// Orbit `number` (1-based, in the documented order) of minimal period
+/// `period`, searched with the default options. Throws InputError if the plant
+/// has fewer ("plant 'henon' has 2 fixed point(s) of period 1, asked for
+/// number 3") or the period is out of range.
+[[nodiscard]] PeriodicOrbit find_orbit(const Plant& plant, int period, int number);
 
 }  // namespace ngrc

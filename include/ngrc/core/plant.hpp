@@ -36,6 +36,9 @@ class Plant {
  public:
   virtual ~Plant() = default;
 
+  /// A copy of this plant (same parameters), for owners such as ControlLoop.
+  [[nodiscard]] virtual std::unique_ptr<Plant> clone() const = 0;
+
   /// The registry name, e.g. "henon".
   [[nodiscard]] virtual std::string_view name() const = 0;
   [[nodiscard]] virtual int state_dim() const = 0;

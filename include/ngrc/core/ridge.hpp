@@ -15,8 +15,13 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <string>
 #include <string_view>
+#include <utility>
+
+#include "ngrc/core/enum_names.hpp"
+#include "ngrc/core/fields.hpp"
 
 namespace ngrc {
 
@@ -26,9 +31,18 @@ enum class FitStatus {
   non_finite,      ///< the features or targets contain NaN or inf
   no_data,         ///< no training samples
 };
-[[nodiscard]] std::string_view to_string(FitStatus status);
-/// Throws InputError for an unknown name.
-[[nodiscard]] FitStatus fit_status_from_string(std::string_view name);
+template <>
+struct EnumNames<FitStatus> {
+  static constexpr std::array<std::pair<FitStatus, std::string_view>, 4> list{
+      {{FitStatus::ok, "ok"},
+       {FitStatus::rank_deficient, "rank_deficient"},
+       {FitStatus::non_finite, "non_finite"},
+       {FitStatus::no_data, "no_data"}}};
+};
+/// enum_name(status).
+[[nodiscard]] inline std::string_view to_string(FitStatus status) {
+  return enum_name(status);
+}
 
 struct RidgeFit {
   FitStatus status = FitStatus::no_data;
@@ -56,6 +70,11 @@ struct RidgeFit {
                                      const Eigen::MatrixXd& features,
                                      const Eigen::MatrixXd& targets);
 
+/// Caps of AlphaSearchOptions: the grid has points_per_decade per decade over
+/// at most 300 decades, and each refinement step is one solve.
+inline constexpr int kMaxPointsPerDecade = 1000;
+inline constexpr int kMaxRefineIterations = 1000;
+
 /// How alpha is searched on [alpha_min_search, alpha_max] (see select_alpha).
 struct AlphaSearchOptions {
   double alpha_max = 1.0;          ///< upper end of the search interval
@@ -63,6 +82,16 @@ struct AlphaSearchOptions {
   int points_per_decade = 4;       ///< log-spaced grid density
   int refine_iterations = 40;      ///< golden-section steps in log10(alpha)
   bool include_zero = true;        ///< also try alpha = 0 (if full rank)
+  template <class V>
+  void visit_fields(V& v) {
+    v("alpha_max", alpha_max, kPositive, "upper end of the alpha interval");
+    v("log10_alpha_min", log10_alpha_min, Limits{-300, 0}, "smallest non-zero alpha, 10^this");
+    v("points_per_decade", points_per_decade, Limits{1, kMaxPointsPerDecade}, "log grid density");
+    v("refine_iterations", refine_iterations, Limits{0, kMaxRefineIterations},
+      "golden-section steps");
+    v("include_zero", include_zero, kAny, "also try alpha = 0");
+  }
+  /// Throws InputError naming the field.
   void validate() const;
 };
 

@@ -3,10 +3,13 @@
 // and wrap them with the spec into a Model (Eq. 14-15).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <utility>
 
+#include "ngrc/core/enum_names.hpp"
 #include "ngrc/core/features.hpp"
 #include "ngrc/core/model.hpp"
 #include "ngrc/core/plant.hpp"
@@ -32,7 +35,18 @@ enum class TrainStatus {
   non_finite,      ///< the data contain NaN or inf
   escaped,         ///< every trajectory escaped the sampling region (max_restarts)
 };
-[[nodiscard]] std::string_view to_string(TrainStatus status);
+template <>
+struct EnumNames<TrainStatus> {
+  static constexpr std::array<std::pair<TrainStatus, std::string_view>, 4> list{
+      {{TrainStatus::ok, "ok"},
+       {TrainStatus::rank_deficient, "rank_deficient"},
+       {TrainStatus::non_finite, "non_finite"},
+       {TrainStatus::escaped, "escaped"}}};
+};
+/// enum_name(status).
+[[nodiscard]] inline std::string_view to_string(TrainStatus status) {
+  return enum_name(status);
+}
 
 struct TrainResult {
   TrainStatus status = TrainStatus::ok;

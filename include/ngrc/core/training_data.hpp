@@ -16,10 +16,15 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <cstdint>
+#include <string_view>
+#include <utility>
 #include <vector>
 
+#include "ngrc/core/enum_names.hpp"
 #include "ngrc/core/features.hpp"
+#include "ngrc/core/fields.hpp"
 #include "ngrc/core/plant.hpp"
 
 namespace ngrc {
@@ -30,6 +35,20 @@ enum class EscapeTest {
   diverge,  ///< the state is non-finite or beyond escape_bound in some component
   region,   ///< the state leaves the sampling region (or diverges)
 };
+template <>
+struct EnumNames<EscapeTest> {
+  static constexpr std::array<std::pair<EscapeTest, std::string_view>, 2> list{
+      {{EscapeTest::diverge, "diverge"}, {EscapeTest::region, "region"}}};
+};
+
+/// Caps of TrainingDataOptions. One dataset keeps the whole trajectory and
+/// the feature matrix, (M_train + M_test) x (n_total + d_s + d_u) doubles;
+/// kMaxTrainingValues bounds that product (at both count caps and the paper's
+/// 7 features it is 2e8 values, 1.6 GB).
+inline constexpr int kMaxTrainPoints = 10'000'000;
+inline constexpr int kMaxTestPoints = 10'000'000;
+inline constexpr long long kMaxTrainingValues = 250'000'000;  // 2 GB of doubles
+inline constexpr int kMaxRestarts = 10'000'000;
 
 struct TrainingDataOptions {
   int train_points = 10;                   ///< M_train
@@ -39,8 +58,23 @@ struct TrainingDataOptions {
   int max_restarts = 100000;               ///< give up after this many escapes
   EscapeTest escape = EscapeTest::region;  ///< the paper's rule: leaving the region
   double escape_bound = 1e3;               ///< |X_k| beyond this always counts as escaped
+  template <class V>
+  void visit_fields(V& v) {
+    v("points", train_points, Limits{1, kMaxTrainPoints}, "M_train: training samples");
+    v("test_points", test_points, Limits{0, kMaxTestPoints}, "M_test: held-out samples");
+    v("sigma_u", sigma_u, kNonNegative, "sigma_u of the training perturbation u");
+    v("noise", noise_sigma, kNonNegative,
+      "process noise sigma_d per state component during training (empty: none)");
+    v("max_restarts", max_restarts, Limits{0, kMaxRestarts},
+      "escapes before a dataset is given up");
+    v("escape", escape, kAny, "diverge | region: when a data trajectory is discarded");
+    v("escape_bound", escape_bound, kPositive, "|state| beyond this counts as escaped");
+  }
   /// Throws InputError naming the field; `plant` checks noise_sigma's size.
   void validate(const Plant& plant) const;
+  /// As validate(plant), and also the size of the dataset for features of
+  /// `spec` (kMaxTrainingValues).
+  void validate(const Plant& plant, const FeatureSpec& spec) const;
 };
 
 /// Feature/target pairs: column j of `features` is O_total,i and column j of

@@ -7,6 +7,8 @@
 // y:  y[i+1] = b x[i] + h u_2[i] + d_y[i].
 #pragma once
 
+#include <memory>
+
 #include "ngrc/core/plant.hpp"
 
 namespace ngrc {
@@ -25,6 +27,9 @@ class HenonMap final : public Plant {
   static std::unique_ptr<Plant> make(const ParameterMap& overrides);
   static std::unique_ptr<Plant> make_mimo(const ParameterMap& overrides);
 
+  [[nodiscard]] std::unique_ptr<Plant> clone() const override {
+    return std::make_unique<HenonMap>(*this);
+  }
   [[nodiscard]] std::string_view name() const override;
   [[nodiscard]] int state_dim() const override { return 2; }
   [[nodiscard]] int control_dim() const override { return two_controls_ ? 2 : 1; }
