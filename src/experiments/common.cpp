@@ -1,178 +1,306 @@
-// Shared pieces of the experiments: plant and feature configs, the paper's
-// defaults per figure, and figure names.
+// Shared pieces of the experiments: names, plant, features and training
+// settings, and the configs' validation.
 #include <fmt/format.h>
 #include <algorithm>
 #include <cmath>
 
 #include "ngrc/core/error.hpp"
+#include "ngrc/core/io.hpp"
 #include "ngrc/experiments/experiments.hpp"
-#include "ngrc/core/train.hpp"
+#include "ngrc/experiments/target_syntax.hpp"
 
 namespace ngrc {
+namespace {
 
-std::unique_ptr<Plant> PlantConfig::make() const {
+[[noreturn]] void fail(const SettingLocator& at, std::string_view key, const std::string& why) {
+  throw InputError(fmt::format("{}: {}", at(key), why));
+}
+
+// Runs `body`; an InputError from the core (which names the core's field) is
+// re-thrown prefixed with at(key).
+template <class F>
+auto prefixed(const SettingLocator& at, std::string_view key, F&& body) {
   try {
-    return make_plant(name, parameters);
+    return body();
   } catch (const InputError& e) {
-    throw InputError(fmt::format("plant: {}", e.what()));
+    fail(at, key, e.what());
   }
 }
 
-FeatureSpec FeatureConfig::resolve(const Plant& plant) const {
-  FeatureSpec spec = default_feature_spec(plant);
-  spec.observed = observed;
-  spec.outputs = outputs;
-  spec.taps = taps;
-  spec.skip = skip;
-  spec.orders = orders;
-  spec.constant = constant;
-  spec.constant_value = constant_value;
-  try {
-    spec.validate();
-  } catch (const InputError& e) {
-    throw InputError(fmt::format("features: {}", e.what()));
+void check_list_size(const SettingLocator& at, std::string_view key, std::size_t size,
+                     long long cap) {
+  if (size == 0) fail(at, key, "must not be empty");
+  if (static_cast<long long>(size) > cap) {
+    fail(at, key, fmt::format("at most {} values, got {}", cap, size));
   }
+}
+
+// The number of points of the grid first, first + step, ... <= last, without
+// building it (a cap check must not allocate what it refuses).
+long long grid_count(double first, double last, double step) {
+  const double n = std::floor((last - first) / step + 1e-9);
+  return n < 0.0 ? 0 : n > 1e15 ? static_cast<long long>(1e15) : static_cast<long long>(n) + 1;
+}
+
+void check_sweep_work(const SettingLocator& at, int trials, long long grid_points) {
+  const long long total = static_cast<long long>(trials) * grid_points;
+  if (total > kMaxSweepTrials) {
+    fail(at, "trials",
+         fmt::format("{} trials x {} grid points = {} trials, more than the cap of {} per sweep",
+                     trials, grid_points, total, kMaxSweepTrials));
+  }
+}
+
+void check_window(const SettingLocator& at, const ControlMetrics& metrics, int steps) {
+  prefixed(at, "metrics", [&] { metrics.validate(); });
+  if (metrics.rmse_end > steps) {
+    fail(at, "metrics.rmse_end",
+         fmt::format("must be <= steps ({}), got {}", steps, metrics.rmse_end));
+  }
+}
+
+// The target and start of a control task or sweep, parsed as the run will.
+void check_task(const SettingLocator& at, const std::string& target, const std::string& start,
+                const Plant& plant, const FeatureSpec& spec) {
+  if (target.empty()) {
+    fail(at, "target", "required: fixed:N | orbit:P[@J] | seq:v1,v2,... | file:PATH");
+  }
+  (void)parse_target(target, plant, spec, at("target"));
+  if (start.empty()) fail(at, "start", "required: fixed:N or comma-separated values");
+  (void)parse_state(start, plant, at("start"));
+}
+
+}  // namespace
+
+std::string key_only(std::string_view key) {
+  return fmt::format("key '{}'", key);
+}
+
+void check_experiment_name(std::string_view name, const SettingLocator& at) {
+  if (name.empty()) fail(at, "name", "must not be empty");
+  if (name.size() > kMaxExperimentNameLength) {
+    fail(at, "name",
+         fmt::format("at most {} characters, got {}", kMaxExperimentNameLength, name.size()));
+  }
+  const bool safe = std::all_of(name.begin(), name.end(), [](char ch) {
+    const auto c = static_cast<unsigned char>(ch);
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' ||
+           c == '-' || c == '.';
+  });
+  if (!safe || name.front() == '.') {
+    fail(at, "name",
+         fmt::format("'{}' is not a safe file name: use letters, digits, '_', '-' and '.' "
+                     "(not first)",
+                     abbreviate(name)));
+  }
+}
+
+// ---------------------------------------------------------------- plant --
+
+void PlantConfig::validate(const SettingLocator& at) const {
+  const auto names = plant_names();
+  if (std::find(names.begin(), names.end(), name) == names.end()) {
+    std::string known;
+    for (const auto& n : names) known += (known.empty() ? "" : ", ") + n;
+    fail(at, "plant.name", fmt::format("unknown plant '{}' (known: {})", abbreviate(name), known));
+  }
+  // The plant's own parameters, at their defaults; overrides must name one.
+  const auto defaults = make_plant(name)->parameters();
+  std::string known;
+  for (const auto& p : defaults) known += (known.empty() ? "" : ", ") + p.name;
+  for (const auto& [key, value] : parameters) {
+    const bool found = std::any_of(defaults.begin(), defaults.end(),
+                                   [&key = key](const PlantParameter& p) { return p.name == key; });
+    if (!found) {
+      fail(at, "plant.parameters." + key,
+           fmt::format("{} has no parameter '{}' ({})", name, abbreviate(key), known));
+    }
+  }
+  prefixed(at, "plant.parameters", [&] { (void)make_plant(name, parameters); });
+}
+
+std::unique_ptr<Plant> PlantConfig::make(const SettingLocator& at) const {
+  validate(at);
+  return make_plant(name, parameters);
+}
+
+FeatureSpec resolve_features(const FeatureSpec& features, const Plant& plant,
+                             const SettingLocator& at) {
+  FeatureSpec spec = features;
+  spec.state_dim = plant.state_dim();
+  spec.control_dim = plant.control_dim();
+  prefixed(at, "features", [&] { spec.validate(); });
   return spec;
 }
 
-AlphaSearchOptions AlphaSearchConfig::options() const {
-  AlphaSearchOptions o;
-  o.alpha_max = alpha_max;
-  o.log10_alpha_min = log10_alpha_min;
-  o.points_per_decade = points_per_decade;
-  o.refine_iterations = refine_iterations;
-  o.include_zero = include_zero;
+void TrainingSettings::validate(const Plant& plant, const FeatureSpec& spec,
+                                const SettingLocator& at) const {
+  prefixed(at, "training", [&] { data.validate(plant, spec); });
+  if (!std::isfinite(alpha) || alpha < 0.0) {
+    fail(at, "training.alpha", fmt::format("must be finite and >= 0, got {}", alpha));
+  }
+}
+
+TrainOptions TrainingSettings::options(const FeatureSpec& spec, std::uint64_t seed) const {
+  TrainOptions o;
+  o.features = spec;
+  o.data = data;
+  o.alpha = alpha;
+  o.seed = seed;
   return o;
 }
 
-std::string_view to_string(NoiseReading reading) {
-  switch (reading) {
-    case NoiseReading::process: return "process";
-    case NoiseReading::process_clean_test: return "process_clean_test";
-    case NoiseReading::measurement: return "measurement";
+// -------------------------------------------------------------- configs --
+
+void AttractorConfig::validate(const SettingLocator& at) const {
+  check_experiment_name(name, at);
+  (void)plant.make(at);
+  if (points < 1 || points > kMaxAttractorPoints) {
+    fail(at, "points", fmt::format("must be in 1..{}, got {}", kMaxAttractorPoints, points));
   }
-  return "unknown";
+  if (transient < 0 || transient > kMaxAttractorPoints) {
+    fail(at, "transient", fmt::format("must be in 0..{}, got {}", kMaxAttractorPoints, transient));
+  }
+  if (period < 2 || period > kMaxOrbitPeriod) {
+    fail(at, "period", fmt::format("must be in 2..{}, got {}", kMaxOrbitPeriod, period));
+  }
 }
 
-void parse_enum(std::string_view text, NoiseReading& out) {
-  for (auto r :
-       {NoiseReading::process, NoiseReading::process_clean_test, NoiseReading::measurement}) {
-    if (to_string(r) == text) {
-      out = r;
-      return;
+void PredictionSweepConfig::validate(const SettingLocator& at) const {
+  check_experiment_name(name, at);
+  if (trials < 1 || trials > kMaxTrials) {
+    fail(at, "trials", fmt::format("must be in 1..{}, got {}", kMaxTrials, trials));
+  }
+  const auto p = plant.make(at);
+  const FeatureSpec spec = resolve_features(features, *p, at);
+  check_list_size(at, "sigmas", sigmas.size(), kMaxNoiseLevels);
+  for (std::size_t s = 0; s < sigmas.size(); ++s) {
+    if (!std::isfinite(sigmas[s]) || sigmas[s] < 0.0) {
+      fail(at, fmt::format("sigmas[{}]", s),
+           fmt::format("must be finite and >= 0, got {}", sigmas[s]));
     }
   }
-  throw InputError(fmt::format(
-      "unknown noise reading '{}' (expected process, process_clean_test or measurement)", text));
+  if (m_train_min < 1) fail(at, "m_train_min", fmt::format("must be >= 1, got {}", m_train_min));
+  if (m_train_max < m_train_min) {
+    fail(at, "m_train_max",
+         fmt::format("must be >= m_train_min ({}), got {}", m_train_min, m_train_max));
+  }
+  if (m_train_max > kMaxTrainPoints) {
+    fail(at, "m_train_max", fmt::format("must be <= {}, got {}", kMaxTrainPoints, m_train_max));
+  }
+  if (training.test_points < 1) {
+    fail(at, "training.test_points",
+         fmt::format("must be >= 1 (the sweep scores on the test points), got {}",
+                     training.test_points));
+  }
+  // The largest dataset of the sweep, with noise on every component.
+  TrainingDataOptions largest = training;
+  largest.train_points = m_train_max;
+  largest.noise_sigma.clear();
+  prefixed(at, "training", [&] { largest.validate(*p, spec); });
+  prefixed(at, "alpha_search", [&] { alpha_search.validate(); });
+  check_sweep_work(at, trials,
+                   static_cast<long long>(sigmas.size()) * (m_train_max - m_train_min + 1));
 }
 
-std::string_view to_string(EscapeTest test) {
-  return test == EscapeTest::diverge ? "diverge" : "region";
+void ControlTaskConfig::validate(const SettingLocator& at) const {
+  check_experiment_name(name, at);
+  const auto p = plant.make(at);
+  const FeatureSpec spec = resolve_features(features, *p, at);
+  training.validate(*p, spec, at);
+  check_task(at, target, start, *p, spec);
+  check_list_size(at, "gains", gains.size(), kMaxGains);
+  for (std::size_t j = 0; j < gains.size(); ++j) {
+    if (!std::isfinite(gains[j])) {
+      fail(at, fmt::format("gains[{}]", j), fmt::format("must be finite, got {}", gains[j]));
+    }
+  }
+  if (steps < 1 || steps > kMaxRecordedSteps) {
+    fail(at, "steps", fmt::format("must be in 1..{}, got {}", kMaxRecordedSteps, steps));
+  }
+  if (!std::isfinite(divergence_bound) || !(divergence_bound > 0.0)) {
+    fail(at, "divergence_bound", fmt::format("must be finite and > 0, got {}", divergence_bound));
+  }
+  // Every run is recorded whole (closed_loop.hpp): the task keeps gains x
+  // (steps + 1) iterations.
+  const long long recorded = static_cast<long long>(gains.size()) * (steps + 1LL);
+  if (recorded > kMaxRecordedSteps) {
+    fail(at, "steps",
+         fmt::format("{} gains x {} recorded iterations = {}, more than the cap of {} per "
+                     "control task",
+                     gains.size(), steps + 1LL, recorded, kMaxRecordedSteps));
+  }
+  // The task itself scores nothing over the window; a run shorter than
+  // rmse_end simply has no RMSE (ClosedLoopResult::rmse).
+  prefixed(at, "metrics", [&] { metrics.validate(); });
 }
 
-void parse_enum(std::string_view text, EscapeTest& out) {
-  if (text == "diverge") {
-    out = EscapeTest::diverge;
-  } else if (text == "region") {
-    out = EscapeTest::region;
-  } else {
-    throw InputError(fmt::format("unknown escape test '{}' (expected diverge or region)", text));
+void NoiseSweepConfig::validate(const SettingLocator& at) const {
+  check_experiment_name(name, at);
+  if (trials < 1 || trials > kMaxTrials) {
+    fail(at, "trials", fmt::format("must be in 1..{}, got {}", kMaxTrials, trials));
   }
-}
-
-void Fig3Config::validate() const {
-  if (m_train_min > m_train_max) {
-    throw InputError(
-        fmt::format("m_train_min ({}) must be <= m_train_max ({})", m_train_min, m_train_max));
+  const auto p = plant.make(at);
+  const FeatureSpec spec = resolve_features(features, *p, at);
+  training.validate(*p, spec, at);
+  check_task(at, target, start, *p, spec);
+  check_list_size(at, "sigmas", sigmas.size(), kMaxNoiseLevels);
+  for (std::size_t s = 0; s < sigmas.size(); ++s) {
+    if (!std::isfinite(sigmas[s]) || sigmas[s] < 0.0) {
+      fail(at, fmt::format("sigmas[{}]", s),
+           fmt::format("must be finite and >= 0, got {}", sigmas[s]));
+    }
   }
-  if (sigmas.empty()) throw InputError("sigmas must not be empty");
-  alpha_search.options().validate();
-}
-
-void NoiseSweepConfig::validate() const {
-  if (k_max < k_min) throw InputError(fmt::format("k_max ({}) < k_min ({})", k_max, k_min));
-  if (gains().size() > 100000) throw InputError("the K grid has more than 100000 points");
-  if (rmse_end < rmse_begin) {
-    throw InputError(fmt::format("rmse_end ({}) < rmse_begin ({})", rmse_end, rmse_begin));
+  for (auto [key, value] : {std::pair{"k_min", k_min}, std::pair{"k_max", k_max}}) {
+    if (!std::isfinite(value)) fail(at, key, fmt::format("must be finite, got {}", value));
   }
-  if (rmse_end > steps) {
-    throw InputError(fmt::format("rmse_end ({}) > steps ({})", rmse_end, steps));
+  if (!std::isfinite(k_step) || !(k_step > 0.0)) {
+    fail(at, "k_step", fmt::format("must be finite and > 0, got {}", k_step));
   }
-  if (sigmas.empty()) throw InputError("sigmas must not be empty");
+  if (k_max < k_min) {
+    fail(at, "k_max",
+         fmt::format("must be >= k_min ({}), got {}", format_double(k_min), format_double(k_max)));
+  }
+  const long long n_k = grid_count(k_min, k_max, k_step);
+  if (n_k > kMaxGains) {
+    fail(at, "k_step",
+         fmt::format("the K grid {} ... {} in steps of {} has {} points, at most {}",
+                     format_double(k_min), format_double(k_max), format_double(k_step), n_k,
+                     kMaxGains));
+  }
+  if (steps < 1 || steps > kMaxRecordedSteps) {
+    fail(at, "steps", fmt::format("must be in 1..{}, got {}", kMaxRecordedSteps, steps));
+  }
+  if (!std::isfinite(divergence_bound) || !(divergence_bound > 0.0)) {
+    fail(at, "divergence_bound", fmt::format("must be finite and > 0, got {}", divergence_bound));
+  }
+  if (!std::isfinite(model_error) || model_error < 0.0) {
+    fail(at, "model_error", fmt::format("must be finite and >= 0, got {}", model_error));
+  }
+  check_window(at, metrics, steps);
+  check_sweep_work(at, trials, static_cast<long long>(sigmas.size()) * n_k);
 }
 
 std::vector<double> NoiseSweepConfig::gains() const {
   std::vector<double> out;
-  const auto n = static_cast<long>(std::floor((k_max - k_min) / k_step + 1e-9));
-  for (long j = 0; j <= n && j <= 100000; ++j) {
+  const long long n = std::min<long long>(grid_count(k_min, k_max, k_step), kMaxGains);
+  out.reserve(static_cast<std::size_t>(std::max<long long>(n, 0)));
+  for (long long j = 0; j < n; ++j) {
     const double k = k_min + static_cast<double>(j) * k_step;
     out.push_back(std::round(k * 1e12) / 1e12);
   }
   return out;
 }
 
-ControlTaskConfig control_task_defaults(std::string_view figure) {
-  ControlTaskConfig c;
-  c.figure = std::string(figure);
-  if (figure == "fig4") {
-    c.target = "fixed:2";
-    c.start = "fixed:1";
-  } else if (figure == "fig5") {
-    c.target = "orbit:4@1";
-    c.start = "-1,0";
-  } else if (figure == "fig6") {
-    c.target = "seq:-1.5,1.5";
-    c.start = "0,0";
-  } else {
-    throw InputError(fmt::format("'{}' is not a control task (fig4, fig5, fig6)", figure));
-  }
-  return c;
+ExperimentKind kind_of(const ExperimentConfig& config) {
+  return std::visit([](const auto& c) { return c.kind; }, config);
 }
 
-NoiseSweepConfig noise_sweep_defaults(std::string_view figure) {
-  NoiseSweepConfig c;
-  c.figure = std::string(figure);
-  if (figure == "fig7") {
-    c.model_error = 0.0;
-  } else if (figure == "fig8") {
-    c.model_error = 1.0;
-  } else {
-    throw InputError(fmt::format("'{}' is not a noise sweep (fig7, fig8)", figure));
-  }
-  return c;
+const std::string& name_of(const ExperimentConfig& config) {
+  return std::visit([](const auto& c) -> const std::string& { return c.name; }, config);
 }
 
-const std::vector<std::string>& experiment_names() {
-  static const std::vector<std::string> names{"fig2", "fig3", "fig4", "fig5",
-                                              "fig6", "fig7", "fig8"};
-  return names;
-}
-
-int figure_number(std::string_view figure) {
-  const auto& names = experiment_names();
-  const auto it = std::find(names.begin(), names.end(), figure);
-  if (it == names.end()) {
-    throw InputError(fmt::format("unknown figure '{}' (expected one of fig2 ... fig8)", figure));
-  }
-  return 2 + static_cast<int>(it - names.begin());
-}
-
-ExperimentConfig default_config(std::string_view figure) {
-  switch (figure_number(figure)) {
-    case 2: return Fig2Config{};
-    case 3: return Fig3Config{};
-    case 4:
-    case 5:
-    case 6: return control_task_defaults(figure);
-    default: return noise_sweep_defaults(figure);
-  }
-}
-
-std::string_view figure_of(const ExperimentConfig& config) {
-  return std::visit([](const auto& c) -> std::string_view { return c.figure; }, config);
-}
-
-const Fig3Point* Fig3Result::find(double sigma, int m_train) const {
+const PredictionPoint* PredictionSweepResult::find(double sigma, int m_train) const {
   for (const auto& p : points) {
     if (p.sigma == sigma && p.m_train == m_train) return &p;
   }
@@ -180,7 +308,7 @@ const Fig3Point* Fig3Result::find(double sigma, int m_train) const {
 }
 
 const ClosedLoopResult* ControlTaskResult::at_gain(double k) const {
-  for (std::size_t j = 0; j < gains.size(); ++j) {
+  for (std::size_t j = 0; j < gains.size() && j < runs.size(); ++j) {
     if (std::abs(gains[j] - k) < 1e-12) return &runs[j];
   }
   return nullptr;

@@ -5,22 +5,18 @@
 #include <cmath>
 #include <cstdint>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <type_traits>
 
+#include "ngrc/core/enum_names.hpp"
 #include "ngrc/core/error.hpp"
-#include "ngrc/experiments/experiment_config.hpp"
 #include "ngrc/core/io.hpp"
+#include "ngrc/experiments/experiment_config.hpp"
 
 namespace ngrc {
 namespace {
-
-template <class E>
-concept ParsableEnum = std::is_enum_v<E> && requires(std::string_view s, E& e) {
-  parse_enum(s, e);
-  to_string(e);
-};
 
 std::string type_name(const toml::node& node) {
   switch (node.type()) {
@@ -34,12 +30,21 @@ std::string type_name(const toml::node& node) {
   }
 }
 
+// A bound as text: integers as integers ("1000000", not "1e+06").
+std::string bound_text(double v) {
+  if (std::isfinite(v) && v == std::floor(v) && std::abs(v) < 1e18) {
+    return fmt::format("{}", static_cast<long long>(v));
+  }
+  return format_double(v);
+}
+
 // Reads the fields of one table; records which keys it used so that the rest
-// can be reported as unknown.
+// can be reported as unknown. `lines` is false for an override, whose "line"
+// is always 1.
 class TomlReader {
  public:
-  TomlReader(const toml::table& table, std::string source, std::string prefix)
-      : table_(table), source_(std::move(source)), prefix_(std::move(prefix)) {}
+  TomlReader(const toml::table& table, std::string source, std::string prefix, bool lines)
+      : table_(table), source_(std::move(source)), prefix_(std::move(prefix)), lines_(lines) {}
 
   template <class T>
   void operator()(std::string_view key, T& value, Limits limits, std::string_view /*doc*/) {
@@ -56,15 +61,19 @@ class TomlReader {
     if (node == nullptr) return;
     const toml::table* sub = node->as_table();
     if (sub == nullptr) fail(key, *node, "expected a table, got " + type_name(*node));
-    TomlReader reader(*sub, source_, prefix_ + std::string(key) + ".");
+    TomlReader reader(*sub, source_, prefix_ + std::string(key) + ".", lines_);
     value.visit_fields(reader);
     reader.finish();
   }
 
+  /// Marks a key as known that the field list does not hold (e.g. `kind`).
+  void known(std::string_view key) { seen_.insert(std::string(key)); }
+
   void finish() const {
     for (auto&& [k, node] : table_) {
       if (seen_.count(std::string(k.str())) == 0) {
-        throw InputError(fmt::format("{}: unknown key '{}{}'", where(node), prefix_, k.str()));
+        throw InputError(
+            fmt::format("{}: unknown key '{}{}'", where(node), prefix_, abbreviate(k.str())));
       }
     }
   }
@@ -72,7 +81,7 @@ class TomlReader {
  private:
   [[nodiscard]] std::string where(const toml::node& node) const {
     const auto line = node.source().begin.line;
-    return line > 0 ? fmt::format("{}:{}", source_, line) : source_;
+    return lines_ && line > 0 ? fmt::format("{}:{}", source_, line) : source_;
   }
   [[noreturn]] void fail(std::string_view key, const toml::node& node,
                          const std::string& what) const {
@@ -92,11 +101,18 @@ class TomlReader {
     check(key, node, v, limits);
     return v;
   }
+  // The range is checked on the exact 64-bit value, before any narrowing.
   std::int64_t integer(std::string_view key, const toml::node& node, Limits limits) const {
     const auto* i = node.as_integer();
     if (i == nullptr) fail(key, node, "expected an integer, got " + type_name(node));
-    check(key, node, static_cast<double>(i->get()), limits);
-    return i->get();
+    const std::int64_t v = i->get();
+    if (static_cast<double>(v) < limits.min) {
+      fail(key, node, fmt::format("must be >= {}, got {}", bound_text(limits.min), v));
+    }
+    if (static_cast<double>(v) > limits.max) {
+      fail(key, node, fmt::format("must be <= {}, got {}", bound_text(limits.max), v));
+    }
+    return v;
   }
   void check(std::string_view key, const toml::node& node, double v, Limits limits) const {
     if (v < limits.min) {
@@ -133,13 +149,15 @@ class TomlReader {
     if (s == nullptr) fail(key, node, "expected a string, got " + type_name(node));
     out = s->get();
   }
-  template <class E>
-  requires ParsableEnum<E>
+  template <NamedEnum E>
   void read(std::string_view key, const toml::node& node, E& out, Limits /*limits*/) const {
     const auto* s = node.as_string();
-    if (s == nullptr) fail(key, node, "expected a string, got " + type_name(node));
+    if (s == nullptr) {
+      fail(key, node,
+           fmt::format("expected a string ({}), got {}", enum_choices<E>(), type_name(node)));
+    }
     try {
-      parse_enum(s->get(), out);
+      out = enum_from_name<E>(s->get());
     } catch (const InputError& e) {
       fail(key, node, e.what());
     }
@@ -149,7 +167,13 @@ class TomlReader {
             Limits limits) const {
     const auto* a = node.as_array();
     if (a == nullptr) fail(key, node, "expected an array, got " + type_name(node));
+    // Every list has a tighter cap where it is used; this one only keeps a
+    // huge array from being converted before that check.
+    if (a->size() > kMaxListLength) {
+      fail(key, node, fmt::format("at most {} values, got {}", kMaxListLength, a->size()));
+    }
     std::vector<T> values;
+    values.reserve(a->size());
     for (std::size_t k = 0; k < a->size(); ++k) {
       T v{};
       read(fmt::format("{}[{}]", key, k), *a->get(k), v, limits);
@@ -157,6 +181,8 @@ class TomlReader {
     }
     out = std::move(values);
   }
+  // Parameter overrides merge into the map; which names the plant has is
+  // checked by PlantConfig::validate.
   void read(std::string_view key, const toml::node& node, ParameterMap& out, Limits limits) const {
     const auto* t = node.as_table();
     if (t == nullptr) fail(key, node, "expected a table of numbers, got " + type_name(node));
@@ -165,9 +191,11 @@ class TomlReader {
     }
   }
 
+  static constexpr std::size_t kMaxListLength = 100'000;
   const toml::table& table_;
   std::string source_;
   std::string prefix_;
+  bool lines_;
   std::set<std::string> seen_;
 };
 
@@ -178,8 +206,8 @@ class JsonWriter {
   template <class T>
   void operator()(std::string_view key, const T& value, Limits /*limits*/,
                   std::string_view /*doc*/) {
-    if constexpr (ParsableEnum<T>) {
-      j_[std::string(key)] = std::string(to_string(value));
+    if constexpr (NamedEnum<T>) {
+      j_[std::string(key)] = std::string(enum_name(value));
     } else if constexpr (std::is_same_v<T, ParameterMap>) {
       nlohmann::json m = nlohmann::json::object();
       for (const auto& [k, v] : value) m[k] = v;
@@ -207,15 +235,13 @@ class TomlWriter {
   template <class T>
   void operator()(std::string_view key, const T& value, Limits /*limits*/,
                   std::string_view /*doc*/) {
-    if constexpr (ParsableEnum<T>) {
-      t_.insert_or_assign(key, std::string(to_string(value)));
+    if constexpr (NamedEnum<T>) {
+      t_.insert_or_assign(key, std::string(enum_name(value)));
     } else if constexpr (std::is_same_v<T, ParameterMap>) {
       toml::table m;
       for (const auto& [k, v] : value) m.insert_or_assign(k, v);
       t_.insert_or_assign(key, std::move(m));
-    } else if constexpr (std::is_same_v<T, std::uint64_t>) {
-      t_.insert_or_assign(key, static_cast<std::int64_t>(value));
-    } else if constexpr (std::is_same_v<T, int>) {
+    } else if constexpr (std::is_same_v<T, std::uint64_t> || std::is_same_v<T, int>) {
       t_.insert_or_assign(key, static_cast<std::int64_t>(value));
     } else if constexpr (std::is_same_v<T, std::vector<int>>) {
       toml::array a;
@@ -249,41 +275,169 @@ toml::table parse_toml(std::string_view text, std::string_view source) {
   }
 }
 
-void read_into(ExperimentConfig& config, const toml::table& table, std::string_view source) {
+void read_into(ExperimentConfig& config, const toml::table& table, std::string_view source,
+               bool lines) {
   std::visit(
       [&](auto& c) {
-        TomlReader reader(table, std::string(source), "");
+        TomlReader reader(table, std::string(source), "", lines);
+        reader.known("kind");
         c.visit_fields(reader);
         reader.finish();
       },
       config);
 }
 
+ExperimentConfig config_of_kind(ExperimentKind kind) {
+  switch (kind) {
+    case ExperimentKind::attractor: return AttractorConfig{};
+    case ExperimentKind::prediction_sweep: return PredictionSweepConfig{};
+    case ExperimentKind::control_task: return ControlTaskConfig{};
+    case ExperimentKind::noise_sweep: break;
+  }
+  return NoiseSweepConfig{};
+}
+
+// "SOURCE:LINE: key 'K'", with the line of the key in `table` (or of its
+// nearest parent that is there).
+SettingLocator file_locator(const toml::table& table, std::string source) {
+  return [&table, source = std::move(source)](std::string_view key) {
+    std::string path(key);
+    while (!path.empty()) {
+      if (const toml::node* node = toml::at_path(table, path).node()) {
+        const auto line = node->source().begin.line;
+        if (line > 0) return fmt::format("{}:{}: key '{}'", source, line, key);
+        break;
+      }
+      const auto cut = path.find_last_of(".[");
+      path.resize(cut == std::string::npos ? 0 : cut);
+    }
+    return fmt::format("{}: key '{}'", source, key);
+  };
+}
+
+void validate_with(const ExperimentConfig& config, const SettingLocator& at) {
+  std::visit([&](const auto& c) { c.validate(at); }, config);
+}
+
+// Where the first byte of invalid UTF-8 is, if any.
+std::optional<std::size_t> invalid_utf8(std::string_view s) {
+  std::size_t i = 0;
+  while (i < s.size()) {
+    const auto c = static_cast<unsigned char>(s[i]);
+    std::size_t n = 0;
+    std::uint32_t cp = 0;
+    if (c < 0x80) {
+      ++i;
+      continue;
+    }
+    if ((c & 0xE0) == 0xC0) {
+      n = 1;
+      cp = c & 0x1F;
+    } else if ((c & 0xF0) == 0xE0) {
+      n = 2;
+      cp = c & 0x0F;
+    } else if ((c & 0xF8) == 0xF0) {
+      n = 3;
+      cp = c & 0x07;
+    } else {
+      return i;
+    }
+    for (std::size_t k = 1; k <= n; ++k) {
+      if (i + k >= s.size()) return i;
+      const auto cc = static_cast<unsigned char>(s[i + k]);
+      if ((cc & 0xC0) != 0x80) return i;
+      cp = (cp << 6U) | (cc & 0x3FU);
+    }
+    // Overlong forms, surrogates and values beyond U+10FFFF.
+    constexpr std::uint32_t kMin[] = {0, 0x80, 0x800, 0x10000};
+    if (cp < kMin[n] || (cp >= 0xD800 && cp <= 0xDFFF) || cp > 0x10FFFF) return i;
+    i += n + 1;
+  }
+  return std::nullopt;
+}
+
+// `text` for a message: control characters and non-ASCII bytes as \xNN, cut
+// to 80 characters.
+std::string printable(std::string_view text) {
+  std::string out;
+  for (char ch : text.substr(0, 80)) {
+    const auto c = static_cast<unsigned char>(ch);
+    if (c < 0x20 || c >= 0x7F) {
+      out += fmt::format("\\x{:02x}", c);
+    } else {
+      out += ch;
+    }
+  }
+  if (text.size() > 80) out += "...";
+  return out;
+}
+
+// A TOML basic string holding `text` (which has no newline).
+std::string toml_quoted(std::string_view text) {
+  std::string out = "\"";
+  for (char ch : text) {
+    const auto c = static_cast<unsigned char>(ch);
+    if (ch == '"' || ch == '\\') {
+      out += '\\';
+      out += ch;
+    } else if (c < 0x20 || c == 0x7F) {
+      out += fmt::format("\\u{:04x}", c);
+    } else {
+      out += ch;
+    }
+  }
+  return out + "\"";
+}
+
+// The one key path an override sets ("plant.parameters.a"): the parsed
+// document must hold exactly one key at every level of dotted keys (an
+// inline table is a value and may hold several).
+std::string single_key_path(const toml::table& root, const std::string& where) {
+  std::string path;
+  const toml::table* t = &root;
+  while (true) {
+    if (t->size() != 1) {
+      throw InputError(fmt::format("{}: sets {} keys{}; an override sets one key", where, t->size(),
+                                   path.empty() ? "" : " under '" + path + "'"));
+    }
+    const auto entry = t->begin();
+    if (!path.empty()) path += '.';
+    path += entry->first.str();
+    const toml::table* sub = entry->second.as_table();
+    if (sub == nullptr || sub->is_inline()) return path;
+    t = sub;
+  }
+}
+
 }  // namespace
 
 ExperimentConfig parse_experiment_config(std::string_view toml_text, std::string_view source) {
   const toml::table table = parse_toml(toml_text, source);
-  const toml::node* figure = table.get("figure");
-  if (figure == nullptr) {
-    throw InputError(fmt::format("{}: missing key 'figure' (one of fig2 ... fig8)", source));
-  }
-  const auto* name = figure->as_string();
-  if (name == nullptr) {
+  const toml::node* kind = table.get("kind");
+  if (kind == nullptr) {
+    if (const toml::node* figure = table.get("figure")) {
+      throw InputError(fmt::format(
+          "{}:{}: key 'figure' is no longer read: an experiment file names its kind ({}), its "
+          "name and its seed_stream",
+          source, figure->source().begin.line, enum_choices<ExperimentKind>()));
+    }
     throw InputError(
-        fmt::format("{}:{}: key 'figure': expected a string", source, figure->source().begin.line));
+        fmt::format("{}: missing key 'kind' ({})", source, enum_choices<ExperimentKind>()));
+  }
+  const auto at_kind = fmt::format("{}:{}: key 'kind'", source, kind->source().begin.line);
+  const auto* name = kind->as_string();
+  if (name == nullptr) {
+    throw InputError(fmt::format("{}: expected a string ({}), got {}", at_kind,
+                                 enum_choices<ExperimentKind>(), type_name(*kind)));
   }
   ExperimentConfig config;
   try {
-    config = default_config(name->get());
+    config = config_of_kind(enum_from_name<ExperimentKind>(name->get()));
   } catch (const InputError& e) {
-    throw InputError(
-        fmt::format("{}:{}: key 'figure': {}", source, figure->source().begin.line, e.what()));
+    throw InputError(fmt::format("{}: {}", at_kind, e.what()));
   }
-  read_into(config, table, source);
-  if (figure_of(config) != name->get()) {
-    throw InputError(fmt::format("{}: key 'figure' cannot change", source));
-  }
-  validate_config(config, source);
+  read_into(config, table, source, true);
+  validate_with(config, file_locator(table, std::string(source)));
   return config;
 }
 
@@ -293,30 +447,43 @@ ExperimentConfig load_experiment_config(const std::filesystem::path& path) {
 
 void apply_override(ExperimentConfig& config, std::string_view assignment,
                     std::string_view source) {
-  const auto eq = assignment.find('=');
-  if (eq == std::string_view::npos || eq == 0) {
-    throw InputError(fmt::format("{} '{}': expected key=value", source, assignment));
+  const std::string where = fmt::format("{} '{}'", source, printable(assignment));
+  if (const auto bad = invalid_utf8(assignment)) {
+    throw InputError(fmt::format("{}: not valid UTF-8 (byte 0x{:02x} at offset {})", where,
+                                 static_cast<unsigned char>(assignment[*bad]), *bad));
   }
-  std::string key(assignment.substr(0, eq));
-  std::string value(assignment.substr(eq + 1));
-  while (!key.empty() && key.back() == ' ') key.pop_back();
-  while (!value.empty() && value.front() == ' ') value.erase(value.begin());
-  if (key == "figure") throw InputError(fmt::format("{} '{}': figure cannot change", source, key));
-  const std::string where = fmt::format("{} '{}'", source, assignment);
+  if (assignment.find_first_of("\r\n") != std::string_view::npos) {
+    throw InputError(fmt::format("{}: an override is one line, key=value", where));
+  }
+  const auto eq = assignment.find('=');
+  if (eq == std::string_view::npos || trim(assignment.substr(0, eq)).empty()) {
+    throw InputError(fmt::format("{}: expected key=value", where));
+  }
   toml::table table;
   try {
-    table = toml::parse(key + " = " + value, where);
+    table = toml::parse(assignment, where);
   } catch (const toml::parse_error&) {
-    // A bare word: take it as a string (e.g. noise=measurement).
-    nlohmann::json quoted = value;
-    table = parse_toml(key + " = " + quoted.dump(), where);
+    // Not TOML: the value is taken as a string (noise=measurement, start=-1,0).
+    const std::string text = std::string(trim(assignment.substr(0, eq))) + " = " +
+                             toml_quoted(trim(assignment.substr(eq + 1)));
+    table = parse_toml(text, where);
   }
-  read_into(config, table, where);
-  validate_config(config, where);
+  // The key is checked as parsed, so that quoting ("\"kind\"") cannot hide it.
+  const std::string key = single_key_path(table, where);
+  const std::string top = key.substr(0, key.find('.'));
+  if (top == "kind" || top == "name") {
+    throw InputError(fmt::format("{}: key '{}' cannot be changed by an override", where, top));
+  }
+  ExperimentConfig updated = config;
+  read_into(updated, table, where, false);
+  validate_with(updated,
+                [&where](std::string_view k) { return fmt::format("{}: key '{}'", where, k); });
+  config = std::move(updated);
 }
 
 nlohmann::json config_to_json(const ExperimentConfig& config) {
   nlohmann::json j = nlohmann::json::object();
+  j["kind"] = std::string(enum_name(kind_of(config)));
   std::visit(
       [&](const auto& c) {
         auto copy = c;
@@ -329,6 +496,7 @@ nlohmann::json config_to_json(const ExperimentConfig& config) {
 
 std::string config_to_toml(const ExperimentConfig& config) {
   toml::table t;
+  t.insert_or_assign("kind", std::string(enum_name(kind_of(config))));
   std::visit(
       [&](const auto& c) {
         auto copy = c;
@@ -342,25 +510,8 @@ std::string config_to_toml(const ExperimentConfig& config) {
 }
 
 void validate_config(const ExperimentConfig& config, std::string_view source) {
-  try {
-    std::visit(
-        [&](const auto& c) {
-          using C = std::decay_t<decltype(c)>;
-          const auto plant = c.plant.make();
-          if constexpr (std::is_same_v<C, Fig3Config>) {
-            c.validate();
-            (void)c.features.resolve(*plant);
-          } else if constexpr (std::is_same_v<C, NoiseSweepConfig>) {
-            c.validate();
-            (void)c.features.resolve(*plant);
-          } else if constexpr (std::is_same_v<C, ControlTaskConfig>) {
-            (void)c.features.resolve(*plant);
-          }
-        },
-        config);
-  } catch (const InputError& e) {
-    throw InputError(fmt::format("{}: {}", source, e.what()));
-  }
+  validate_with(config,
+                [source](std::string_view k) { return fmt::format("{}: key '{}'", source, k); });
 }
 
 }  // namespace ngrc

@@ -1,37 +1,53 @@
-// Fig. 2: the Henon attractor, its fixed points, the period-4 orbit and the
-// trapping region.
+// The attractor kind: the uncontrolled orbit from a random start in the
+// sampling region, the fixed points, the orbits of one period and the region.
 #include <fmt/format.h>
+#include <cmath>
 
-#include "ngrc/core/error.hpp"
-#include "ngrc/experiments/experiments.hpp"
 #include "ngrc/core/random.hpp"
+#include "ngrc/experiments/experiments.hpp"
 
 namespace ngrc {
 
-Fig2Result run_fig2(const Fig2Config& config) {
+AttractorResult run_attractor(const AttractorConfig& config) {
+  config.validate();
   const auto plant = config.plant.make();
   const int ds = plant->state_dim();
-  if (ds < 2) throw InputError("fig2: the plant needs at least two state components to plot");
-  Fig2Result result;
+  AttractorResult result;
   const Region region = plant->sampling_region();
   result.region = region.vertices();
 
-  // The attractor: a start drawn uniformly in the region, a transient, then
-  // `points` iterates of the uncontrolled, noise-free map.
-  Rng rng(derive_seed(config.seed, {2, 0, 0}));
+  // A start drawn uniformly in the region, a transient, then `points`
+  // iterates of the uncontrolled, noise-free map (the single trial (0, 0) of
+  // the experiment's seed stream).
+  Rng rng(derive_seed(config.seed, {config.seed_stream, 0, 0}));
   std::vector<double> x(static_cast<std::size_t>(ds));
   std::vector<double> next(x.size());
   const std::vector<double> u(static_cast<std::size_t>(plant->control_dim()), 0.0);
+  auto finite = [&] {
+    for (double v : x) {
+      if (!std::isfinite(v)) return false;
+    }
+    return true;
+  };
   region.sample(rng, x);
-  for (int i = 0; i < config.transient; ++i) {
-    plant->step(x, u, next);
-    x.swap(next);
-  }
+  const long total = static_cast<long>(config.transient) + config.points;
   result.attractor.resize(config.points, ds);
-  for (int i = 0; i < config.points; ++i) {
+  for (long i = 0; i < total; ++i) {
     plant->step(x, u, next);
     x.swap(next);
-    for (int k = 0; k < ds; ++k) result.attractor(i, k) = x[static_cast<std::size_t>(k)];
+    if (!finite()) {
+      result.status = ExperimentStatus::failed;
+      result.message = fmt::format(
+          "attractor '{}': the orbit of {} left the finite numbers at iteration {} (the map "
+          "diverges from its sampling region at these parameters)",
+          config.name, plant->name(), i + 1);
+      result.attractor.resize(0, ds);
+      return result;
+    }
+    const long k = i - config.transient;
+    if (k >= 0) {
+      for (int c = 0; c < ds; ++c) result.attractor(k, c) = x[static_cast<std::size_t>(c)];
+    }
   }
 
   OrbitOptions orbit_options;

@@ -1,45 +1,44 @@
-// Fig. 3: one-step prediction RMSE on M_test points against M_train for
-// several noise levels sigma_d, alpha selected per trial on the test RMSE
-// (ridge.hpp, select_alpha).
+// The prediction sweep: one-step prediction RMSE on M_test points against
+// M_train for several noise levels sigma_d, alpha selected per trial on the
+// test RMSE (ridge.hpp, select_alpha).
 #include <fmt/format.h>
 #include <cmath>
 #include <limits>
 
 #include "ngrc/core/error.hpp"
-#include "ngrc/experiments/experiments.hpp"
 #include "ngrc/core/random.hpp"
 #include "ngrc/core/training_data.hpp"
+#include "ngrc/experiments/experiments.hpp"
 
 namespace ngrc {
 namespace {
 
-struct Fig3Trial {
+struct PredictionTrial {
   double rmse = std::numeric_limits<double>::quiet_NaN();
   double alpha = std::numeric_limits<double>::quiet_NaN();
   int restarts = 0;
 };
 
-// One dataset (training_data.hpp) with Fig. 3's escape rule and restart cap.
-TrainingData generate(const Plant& plant, const FeatureSpec& spec, const Fig3Config& config,
-                      int m_train, const std::vector<double>& noise, Rng& rng) {
-  TrainingDataOptions options;
+// One dataset (training_data.hpp) with the sweep's data options at one grid
+// point.
+TrainingData generate(const Plant& plant, const FeatureSpec& spec,
+                      const PredictionSweepConfig& config, int m_train,
+                      const std::vector<double>& noise, Rng& rng) {
+  TrainingDataOptions options = config.training;
   options.train_points = m_train;
-  options.test_points = config.m_test;
-  options.sigma_u = config.sigma_u;
   options.noise_sigma = noise;
-  options.max_restarts = config.max_restarts;
-  options.escape = config.escape;
-  options.escape_bound = config.escape_bound;
   return generate_training_data(plant, spec, options, rng);
 }
 
 }  // namespace
 
-Fig3Result run_fig3(const Fig3Config& config, const MonteCarloOptions& mc_in) {
+PredictionSweepResult run_prediction_sweep(const PredictionSweepConfig& config,
+                                           const MonteCarloOptions& mc_in) {
   config.validate();
   const auto plant = config.plant.make();
-  const FeatureSpec spec = config.features.resolve(*plant);
-  const AlphaSearchOptions search = config.alpha_search.options();
+  const FeatureSpec spec = resolve_features(config.features, *plant);
+  const AlphaSearchOptions& search = config.alpha_search;
+  const int m_test = config.training.test_points;
   const int n_m = config.m_train_max - config.m_train_min + 1;
   const std::size_t grid = config.sigmas.size() * static_cast<std::size_t>(n_m);
   const int ds = plant->state_dim();
@@ -47,7 +46,7 @@ Fig3Result run_fig3(const Fig3Config& config, const MonteCarloOptions& mc_in) {
 
   MonteCarloOptions mc = mc_in;
   mc.seed = config.seed;
-  mc.experiment = 3;
+  mc.experiment = config.seed_stream;
   auto table = monte_carlo(
       grid, static_cast<std::size_t>(config.trials), mc,
       [&](std::size_t g, std::size_t, std::uint64_t seed) {
@@ -60,7 +59,7 @@ Fig3Result run_fig3(const Fig3Config& config, const MonteCarloOptions& mc_in) {
                 : std::vector<double>{};
         Rng rng(derive_seed(seed, {0}));
         TrainingData d = generate(*plant, spec, config, m_train, noise, rng);
-        Fig3Trial trial;
+        PredictionTrial trial;
         trial.restarts = d.restarts;
         if (!d.complete) return trial;
         Dataset train = std::move(d.train);
@@ -93,8 +92,8 @@ Fig3Result run_fig3(const Fig3Config& config, const MonteCarloOptions& mc_in) {
           const Dataset all = dataset_from_trajectory(spec, measured, d.controls);
           train.features = all.features.leftCols(m_train);
           train.targets = all.targets.leftCols(m_train);
-          test.features = all.features.rightCols(config.m_test);
-          test.targets = all.targets.rightCols(config.m_test);
+          test.features = all.features.rightCols(m_test);
+          test.targets = all.targets.rightCols(m_test);
         }
         const AlphaSearchResult best =
             select_alpha(train.features, train.targets, test.features, test.targets, search);
@@ -105,13 +104,16 @@ Fig3Result run_fig3(const Fig3Config& config, const MonteCarloOptions& mc_in) {
         return trial;
       });
 
-  Fig3Result result;
-  result.outcome = table.outcome;
-  if (table.outcome == RunOutcome::cancelled) return result;
+  PredictionSweepResult result;
+  if (table.outcome == RunOutcome::cancelled) {
+    result.status = ExperimentStatus::cancelled;
+    return result;
+  }
   std::vector<double> rmse(static_cast<std::size_t>(config.trials));
   std::vector<double> alpha(rmse.size());
+  long long valid = 0;
   for (std::size_t g = 0; g < grid; ++g) {
-    Fig3Point p;
+    PredictionPoint p;
     p.sigma = config.sigmas[g / static_cast<std::size_t>(n_m)];
     p.m_train = config.m_train_min + static_cast<int>(g % static_cast<std::size_t>(n_m));
     const auto row = table.row(g);
@@ -127,7 +129,15 @@ Fig3Result run_fig3(const Fig3Config& config, const MonteCarloOptions& mc_in) {
     p.alpha = summarize(alpha);
     p.restarts = restarts / static_cast<double>(row.size());
     p.restarted = static_cast<double>(restarted) / static_cast<double>(row.size());
+    valid += p.rmse.valid();
     result.points.push_back(p);
+  }
+  if (valid == 0) {
+    result.status = ExperimentStatus::failed;
+    result.message = fmt::format(
+        "prediction sweep '{}': no trial at any (sigma_d, M_train) gave a test RMSE (every "
+        "dataset escaped more than training.max_restarts = {} times, or every fit failed)",
+        config.name, config.training.max_restarts);
   }
   return result;
 }

@@ -6,6 +6,7 @@
 #include <oneapi/tbb/parallel_for.h>
 #include <oneapi/tbb/task_arena.h>
 #include <algorithm>
+#include <limits>
 #include <mutex>
 
 #include "ngrc/core/error.hpp"
@@ -13,12 +14,10 @@
 
 namespace ngrc {
 
-std::string_view to_string(RunOutcome outcome) {
-  return outcome == RunOutcome::completed ? "completed" : "cancelled";
-}
-
 void MonteCarloOptions::validate() const {
-  if (threads < 0) throw InputError(fmt::format("threads must be >= 0, got {}", threads));
+  if (threads < 0 || threads > kMaxThreads) {
+    throw InputError(fmt::format("threads must be in 0..{}, got {}", kMaxThreads, threads));
+  }
 }
 
 std::uint64_t trial_seed(std::uint64_t seed, std::uint64_t experiment, std::uint64_t grid_point,
@@ -29,6 +28,9 @@ std::uint64_t trial_seed(std::uint64_t seed, std::uint64_t experiment, std::uint
 RunOutcome run_trials(std::size_t grid_points, std::size_t trials, const MonteCarloOptions& options,
                       const std::function<void(std::size_t, std::size_t, std::uint64_t)>& body) {
   options.validate();
+  if (trials != 0 && grid_points > std::numeric_limits<std::size_t>::max() / trials) {
+    throw InputError(fmt::format("{} grid points x {} trials overflow", grid_points, trials));
+  }
   const std::size_t total = grid_points * trials;
   // Every seed before any parallel work (STYLE: results independent of threads).
   std::vector<std::uint64_t> seeds(total);

@@ -1,13 +1,24 @@
+// Experiment files and --set overrides: the schema, its errors (file, line,
+// key), plant parameters, caps, and overrides that must not change kind or
+// name.
 #include "ngrc/experiments/experiment_config.hpp"
 
 #include <gtest/gtest.h>
+#include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
 
 #include "ngrc/core/error.hpp"
 #include "ngrc/core/io.hpp"
+#include "ngrc/core/plant.hpp"
 
 namespace {
+
+const std::string kTask =
+    "kind = \"control_task\"\nname = \"t\"\ntarget = \"fixed:2\"\nstart = \"fixed:1\"\n";
+const std::string kSweep =
+    "kind = \"noise_sweep\"\nname = \"s\"\ntarget = \"fixed:2\"\nstart = \"fixed:1\"\n";
+const std::string kPrediction = "kind = \"prediction_sweep\"\nname = \"p\"\n";
 
 std::string error_of(const std::string& text) {
   try {
@@ -18,69 +29,217 @@ std::string error_of(const std::string& text) {
   return "no error";
 }
 
+std::string override_error(ngrc::ExperimentConfig& config, const std::string& assignment) {
+  try {
+    ngrc::apply_override(config, assignment, "--set");
+  } catch (const ngrc::InputError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+#define EXPECT_HAS(text, part) EXPECT_NE((text).find(part), std::string::npos) << (text)
+
 TEST(ExperimentConfig, UnknownKeyNamesKeyFileAndLine) {
-  const auto msg = error_of("figure = \"fig7\"\ntrials = 5\nk_stp = 0.1\n");
-  EXPECT_NE(msg.find("bad.toml:3"), std::string::npos) << msg;
-  EXPECT_NE(msg.find("k_stp"), std::string::npos) << msg;
+  const auto msg = error_of(kSweep + "trials = 5\nk_stp = 0.1\n");
+  EXPECT_HAS(msg, "bad.toml:6");
+  EXPECT_HAS(msg, "k_stp");
 }
 
 TEST(ExperimentConfig, UnknownNestedKey) {
-  const auto msg = error_of("figure = \"fig7\"\n[training]\npoints = 10\nsigma = 1\n");
-  EXPECT_NE(msg.find("training.sigma"), std::string::npos) << msg;
-  EXPECT_NE(msg.find("bad.toml:4"), std::string::npos) << msg;
+  const auto msg = error_of(kSweep + "[training]\npoints = 10\nsigma = 1\n");
+  EXPECT_HAS(msg, "training.sigma");
+  EXPECT_HAS(msg, "bad.toml:7");
+}
+
+// A prediction sweep sets M_train and sigma_d per grid point itself.
+TEST(ExperimentConfig, SweptTrainingKeysAreNotSettings) {
+  EXPECT_HAS(error_of(kPrediction + "[training]\npoints = 5\n"), "unknown key 'training.points'");
+  EXPECT_HAS(error_of(kPrediction + "[training]\nnoise = []\n"), "unknown key 'training.noise'");
+  EXPECT_EQ(error_of(kPrediction + "[training]\ntest_points = 7\nescape = \"region\"\n"),
+            "no error");
 }
 
 TEST(ExperimentConfig, WrongTypeNamesKey) {
-  const auto msg = error_of("figure = \"fig3\"\ntrials = \"many\"\n");
-  EXPECT_NE(msg.find("bad.toml:2"), std::string::npos) << msg;
-  EXPECT_NE(msg.find("'trials'"), std::string::npos) << msg;
-  EXPECT_NE(msg.find("integer"), std::string::npos) << msg;
+  const auto msg = error_of(kPrediction + "trials = \"many\"\n");
+  EXPECT_HAS(msg, "bad.toml:3");
+  EXPECT_HAS(msg, "'trials'");
+  EXPECT_HAS(msg, "integer");
 }
 
 TEST(ExperimentConfig, OutOfRangeNamesKeyAndValue) {
-  const auto msg = error_of("figure = \"fig7\"\nk_step = 0\n");
-  EXPECT_NE(msg.find("'k_step'"), std::string::npos) << msg;
-  EXPECT_NE(msg.find("got 0"), std::string::npos) << msg;
-  const auto neg = error_of("figure = \"fig3\"\nsigmas = [1e-3, -1]\n");
-  EXPECT_NE(neg.find("sigmas[1]"), std::string::npos) << neg;
+  const auto msg = error_of(kSweep + "k_step = 0\n");
+  EXPECT_HAS(msg, "'k_step'");
+  EXPECT_HAS(msg, "got 0");
+  const auto neg = error_of(kPrediction + "sigmas = [1e-3, -1]\n");
+  EXPECT_HAS(neg, "sigmas[1]");
+  // Checked on the exact value, not after narrowing to int.
+  const auto big = error_of(kPrediction + "trials = 2147483648\n");
+  EXPECT_HAS(big, "got 2147483648");
+}
+
+TEST(ExperimentConfig, KindIsRequiredAndTheOldFigureKeyIsExplained) {
+  EXPECT_HAS(error_of("trials = 3\n"), "missing key 'kind'");
+  EXPECT_HAS(error_of("figure = \"fig7\"\n"), "'figure' is no longer read");
+  const auto bad = error_of("kind = \"fig9\"\n");
+  EXPECT_HAS(bad, "bad.toml:1: key 'kind'");
+  EXPECT_HAS(bad, "attractor, prediction_sweep, control_task or noise_sweep");
 }
 
 TEST(ExperimentConfig, BadEnumAndCrossFieldErrors) {
-  EXPECT_NE(error_of("figure = \"fig3\"\nnoise = \"loud\"\n").find("noise"), std::string::npos);
-  EXPECT_NE(error_of("figure = \"fig3\"\nm_train_min = 9\nm_train_max = 3\n").find("m_train_min"),
-            std::string::npos);
-  EXPECT_NE(error_of("figure = \"fig9\"\n").find("fig9"), std::string::npos);
-  EXPECT_NE(error_of("trials = 3\n").find("figure"), std::string::npos);
-  EXPECT_NE(error_of("figure = \"fig7\"\n[plant.parameters]\nq = 1\n").find("q"),
-            std::string::npos);
-  EXPECT_NE(error_of("figure = \"fig7\"\ntrials = [\n").find("bad.toml"), std::string::npos);
+  EXPECT_HAS(error_of(kPrediction + "noise = \"loud\"\n"), "key 'noise'");
+  const auto cross = error_of(kPrediction + "m_train_min = 9\nm_train_max = 3\n");
+  EXPECT_HAS(cross, "bad.toml:4: key 'm_train_max'");
+  EXPECT_HAS(error_of(kSweep + "trials = [\n"), "bad.toml");
+  const auto window = error_of(kSweep + "steps = 100\n");
+  EXPECT_HAS(window, "key 'metrics.rmse_end': must be <= steps (100), got 150");
 }
 
-TEST(ExperimentConfig, ShippedFilesEqualTheCompiledDefaults) {
-  for (const auto& name : ngrc::experiment_names()) {
-    const auto path = std::string(NGRC_SOURCE_DIR) + "/apps/paper/figures/" + name + ".toml";
-    const auto loaded = ngrc::load_experiment_config(path);
-    EXPECT_EQ(ngrc::config_to_json(loaded), ngrc::config_to_json(ngrc::default_config(name)))
-        << path;
+TEST(ExperimentConfig, NameMustBeASafeFileStem) {
+  for (const char* name : {"../escaped", "a/b", "", ".hidden", "x y"}) {
+    const auto msg = error_of(std::string("kind = \"attractor\"\nname = \"") + name + "\"\n");
+    EXPECT_HAS(msg, "bad.toml:2: key 'name'");
+  }
+  EXPECT_HAS(error_of("kind = \"attractor\"\nname = \"" + std::string(65, 'a') + "\"\n"),
+             "at most 64 characters");
+  EXPECT_EQ(error_of("kind = \"attractor\"\nname = \"fig7_k_step_0.05\"\n"), "no error");
+}
+
+// [plant.parameters] holds only overrides of the named plant's defaults.
+TEST(ExperimentConfig, PlantParametersOverrideOnlyTheNamedPlantsDefaults) {
+  EXPECT_TRUE(ngrc::PlantConfig{}.parameters.empty());
+  const auto config = ngrc::parse_experiment_config(
+      "kind = \"attractor\"\n[plant]\nname = \"henon-mimo\"\n[plant.parameters]\nh = 0.5\n",
+      "mimo.toml");
+  const auto& plant = std::get<ngrc::AttractorConfig>(config).plant;
+  EXPECT_EQ(plant.parameters, (ngrc::ParameterMap{{"h", 0.5}}));
+  const auto made = plant.make();
+  EXPECT_EQ(ngrc::parameter_value(*made, "h"), 0.5);
+  EXPECT_EQ(ngrc::parameter_value(*made, "a"), 1.4);
+}
+
+TEST(ExperimentConfig, UnknownPlantParameterNamesFileLineAndKey) {
+  EXPECT_EQ(error_of(kSweep + "[plant.parameters]\nq = 1\n"),
+            "bad.toml:6: key 'plant.parameters.q': henon has no parameter 'q' (a, b, g)");
+  EXPECT_EQ(error_of(kSweep + "[plant]\nname = \"duffing\"\n"),
+            "bad.toml:6: key 'plant.name': unknown plant 'duffing' (known: henon, henon-mimo)");
+  ngrc::ExperimentConfig config = ngrc::parse_experiment_config(kSweep, "ok.toml");
+  EXPECT_EQ(override_error(config, "plant.parameters.h=2"),
+            "--set 'plant.parameters.h=2': key 'plant.parameters.h': henon has no parameter 'h' "
+            "(a, b, g)");
+}
+
+// Targets and starts are parsed at load time and named by file, line and key.
+TEST(ExperimentConfig, TargetAndStartErrorsNameFileLineAndKey) {
+  const auto target =
+      error_of("kind = \"control_task\"\ntarget = \"orbit:65\"\nstart = \"fixed:1\"\n");
+  EXPECT_EQ(target.rfind("bad.toml:2: key 'target' 'orbit:65': ", 0), 0U) << target;
+  EXPECT_EQ(target.find("--target"), std::string::npos) << target;
+  const auto start = error_of("kind = \"noise_sweep\"\ntarget = \"fixed:2\"\nstart = \"1,2,3\"\n");
+  EXPECT_EQ(start.rfind("bad.toml:3: key 'start' '1,2,3': ", 0), 0U) << start;
+  EXPECT_HAS(error_of("kind = \"control_task\"\nstart = \"fixed:1\"\n"), "key 'target': required");
+}
+
+TEST(ExperimentConfig, EmptyListsAreErrorsNamingTheKey) {
+  EXPECT_HAS(error_of(kTask + "gains = []\n"), "bad.toml:5: key 'gains': must not be empty");
+  EXPECT_HAS(error_of(kSweep + "sigmas = []\n"), "bad.toml:5: key 'sigmas': must not be empty");
+  EXPECT_HAS(error_of(kPrediction + "sigmas = []\n"), "key 'sigmas': must not be empty");
+}
+
+TEST(ExperimentConfig, EverySizeHasACapNamingTheKey) {
+  EXPECT_HAS(error_of(kSweep + "trials = 1000001\n"), "key 'trials': must be <= 1000000");
+  EXPECT_HAS(error_of(kPrediction + "m_train_max = 20000000\n"), "key 'm_train_max'");
+  EXPECT_HAS(error_of(kPrediction + "[training]\ntest_points = 20000000\n"),
+             "key 'training.test_points'");
+  EXPECT_HAS(error_of(kTask + "steps = 20000000\n"), "key 'steps'");
+  EXPECT_HAS(error_of(kTask + "steps = 9000000\n"),
+             "key 'steps': 4 gains x 9000001 recorded iterations = 36000004, more than the cap");
+  EXPECT_HAS(error_of(kSweep + "k_min = -10\nk_max = 10\nk_step = 1e-6\n"),
+             "key 'k_step': the K grid -10 ... 10 in steps of 1e-06 has 20000001 points");
+  EXPECT_HAS(error_of("kind = \"attractor\"\npoints = 20000000\n"), "key 'points'");
+  // The total work of a sweep: 1e6 trials x 5 sigmas x 21 gains.
+  EXPECT_HAS(error_of(kSweep + "trials = 1000000\n"), "key 'trials': 1000000 trials x 105 grid");
+  EXPECT_HAS(error_of(kPrediction + "trials = 1000000\n"), "key 'trials': 1000000 trials x 95");
+  std::string gains = kTask + "gains = [0";
+  for (int i = 0; i < 10'000; ++i) gains += ",0";
+  EXPECT_HAS(error_of(gains + "]\n"), "key 'gains': at most 10000 values, got 10001");
+}
+
+TEST(ExperimentConfig, MillionSigmasAreRefusedNamingTheKey) {
+  std::string text = kSweep + "sigmas = [1e-3";
+  text.reserve(text.size() + 6'000'000);
+  for (int i = 1; i < 1'000'000; ++i) text += ",1e-3";
+  const auto msg = error_of(text + "]\n");
+  EXPECT_HAS(msg, "bad.toml:5: key 'sigmas': at most");
+  EXPECT_HAS(msg, "got 1000000");
+}
+
+TEST(ExperimentConfig, TomlRoundTripOfEveryKind) {
+  for (const std::string& text :
+       {std::string("kind = \"attractor\"\nname = \"a\"\nseed_stream = 2\n"), kPrediction, kTask,
+        kSweep + "model_error = 1\n[training]\nnoise = [0.001, 0.002]\n"}) {
+    const auto config = ngrc::parse_experiment_config(text, "in.toml");
+    const auto back = ngrc::parse_experiment_config(ngrc::config_to_toml(config), "round-trip");
+    EXPECT_EQ(ngrc::config_to_json(back), ngrc::config_to_json(config)) << text;
   }
 }
 
-TEST(ExperimentConfig, TomlRoundTripAndOverrides) {
-  auto config = ngrc::default_config("fig8");
+TEST(ExperimentConfig, OverridesSetOneKey) {
+  auto config = ngrc::parse_experiment_config(kSweep, "s.toml");
   ngrc::apply_override(config, "trials=7", "--set");
   ngrc::apply_override(config, "plant.parameters.a=1.3", "--set");
   ngrc::apply_override(config, "perturb_control_weights=false", "--set");
+  ngrc::apply_override(config, "metrics.failure_band=0.5", "--set");
+  ngrc::apply_override(config, "start=-1,0", "--set");  // not TOML: taken as a string
   const auto j = ngrc::config_to_json(config);
+  EXPECT_EQ(j["kind"], "noise_sweep");
   EXPECT_EQ(j["trials"], 7);
-  EXPECT_EQ(j["plant"]["parameters"]["a"], 1.3);
+  EXPECT_EQ(j["plant"]["parameters"], (nlohmann::json{{"a", 1.3}}));
   EXPECT_EQ(j["perturb_control_weights"], false);
-  const auto back = ngrc::parse_experiment_config(ngrc::config_to_toml(config), "round-trip");
-  EXPECT_EQ(ngrc::config_to_json(back), j);
-  auto fig3 = ngrc::default_config("fig3");
-  ngrc::apply_override(fig3, "noise=measurement", "--set");
-  EXPECT_EQ(ngrc::config_to_json(fig3)["noise"], "measurement");
-  EXPECT_THROW(ngrc::apply_override(fig3, "nonsense=1", "--set"), ngrc::InputError);
-  EXPECT_THROW(ngrc::apply_override(fig3, "trials", "--set"), ngrc::InputError);
+  EXPECT_EQ(j["metrics"]["failure_band"], 0.5);
+  EXPECT_EQ(j["start"], "-1,0");
+  auto prediction = ngrc::parse_experiment_config(kPrediction, "p.toml");
+  ngrc::apply_override(prediction, "noise=measurement", "--set");
+  EXPECT_EQ(ngrc::config_to_json(prediction)["noise"], "measurement");
+  EXPECT_HAS(override_error(prediction, "nonsense=1"), "unknown key 'nonsense'");
+  EXPECT_HAS(override_error(prediction, "trials"), "expected key=value");
+}
+
+// `"figure"="../escaped"`, a quoted key and an embedded newline used to get
+// past a check on the raw text: the key is now checked as TOML parsed it.
+TEST(ExperimentConfig, OverridesCannotChangeKindOrNameOrAddKeys) {
+  auto config = ngrc::parse_experiment_config(kSweep, "s.toml");
+  const auto before = ngrc::config_to_json(config);
+  EXPECT_HAS(override_error(config, "\"figure\"=\"../escaped\""), "unknown key 'figure'");
+  EXPECT_HAS(override_error(config, "\"kind\"=\"control_task\""), "key 'kind' cannot be changed");
+  EXPECT_HAS(override_error(config, "'kind' = \"attractor\""), "key 'kind' cannot be changed");
+  EXPECT_HAS(override_error(config, "name=\"../escaped\""), "key 'name' cannot be changed");
+  EXPECT_HAS(override_error(config, "\"name\"=x"), "key 'name' cannot be changed");
+  EXPECT_HAS(override_error(config, "trials=5\nname=\"fig8\""), "an override is one line");
+  EXPECT_HAS(override_error(config, "trials=5\rname=\"fig8\""), "an override is one line");
+  EXPECT_HAS(override_error(config, "plant={name=\"henon\", parameters={q=1}}"),
+             "key 'plant.parameters.q'");
+  EXPECT_EQ(ngrc::config_to_json(config), before);
+}
+
+TEST(ExperimentConfig, InvalidUtf8InAnOverrideHasAClearMessage) {
+  auto config = ngrc::parse_experiment_config(kTask, "t.toml");
+  const auto msg = override_error(config, "target=fixed:\xff");
+  EXPECT_HAS(msg, "--set 'target=fixed:\\xff': not valid UTF-8 (byte 0xff at offset 13)");
+  EXPECT_EQ(msg.find("json"), std::string::npos) << msg;
+  EXPECT_HAS(override_error(config, "target=\xc0\xaf"), "not valid UTF-8");  // overlong '/'
+}
+
+TEST(ExperimentConfig, PaperFilesLoad) {
+  const auto dir = std::filesystem::path(NGRC_SOURCE_DIR) / "apps/paper/figures";
+  int files = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    if (entry.path().extension() != ".toml") continue;
+    const auto config = ngrc::load_experiment_config(entry.path());
+    EXPECT_EQ(ngrc::name_of(config), entry.path().stem().string());
+    ++files;
+  }
+  EXPECT_GE(files, 7);
 }
 
 }  // namespace

@@ -20,6 +20,22 @@ TEST(MonteCarlo, RejectsNegativeThreads) {
   EXPECT_THROW((void)ngrc::run_trials(1, 1, o, [](auto, auto, auto) {}), ngrc::InputError);
 }
 
+// 2^30 threads used to crash inside TBB, 10^8 to throw std::bad_alloc.
+TEST(MonteCarlo, RejectsThreadsAboveTheCap) {
+  MonteCarloOptions o;
+  o.threads = ngrc::kMaxThreads + 1;
+  EXPECT_THROW((void)ngrc::run_trials(1, 1, o, [](auto, auto, auto) {}), ngrc::InputError);
+  o.threads = 1 << 30;
+  EXPECT_THROW((void)ngrc::run_trials(1, 1, o, [](auto, auto, auto) {}), ngrc::InputError);
+}
+
+TEST(MonteCarlo, RejectsAGridWhoseSizeOverflows) {
+  MonteCarloOptions o;
+  o.threads = 1;
+  const std::size_t huge = std::numeric_limits<std::size_t>::max() / 2;
+  EXPECT_THROW((void)ngrc::run_trials(huge, 3, o, [](auto, auto, auto) {}), ngrc::InputError);
+}
+
 TEST(MonteCarlo, SeedsAreDerivedFromSeedExperimentGridAndTrial) {
   MonteCarloOptions o;
   o.seed = 42;

@@ -1,118 +1,201 @@
-// The experiments of the paper's Sec. IV and VI, one library function per
-// figure: a config struct (aggregate, in-class defaults = the paper's
-// settings) in, a result struct out.
+// Generic experiment kinds on top of ngrc::core: a config struct (aggregate,
+// in-class defaults that suit any plant) in, a result struct out. The paper's
+// figures are instances of these kinds, configured by the paper app's TOML
+// files; this layer knows no figure.
 //
-//  - fig2: the Henon attractor, its fixed points, the period-4 orbit and the
-//    trapping region (Fig. 2).
-//  - fig3: one-step prediction RMSE on M_test points against M_train, for
-//    several noise levels, alpha optimised per trial (Fig. 3, Sec. VI A).
-//  - fig4/5/6: the noise-free control tasks for several gains K (Sec. VI B).
-//  - fig7/8: P_U1 -> P_U2 with process noise, and with modelling error dW,
-//    over a K grid, many trials per point (Sec. VI C).
+//  - attractor:        the uncontrolled orbit from a random start, the fixed
+//                      points, the orbits of one period and the sampling region.
+//  - prediction_sweep: one-step prediction RMSE on M_test points against
+//                      M_train, for several noise levels sigma_d, alpha
+//                      optimised per trial on the test RMSE.
+//  - control_task:     one model, trained once, controls the plant from one
+//                      start toward one target for each gain K of a list.
+//  - noise_sweep:      the same task with process noise sigma_d (and an
+//                      optional modelling error dW ~ N(0, (model_error
+//                      sigma_d)^2) on the weights) over a K grid, a new model
+//                      per trial, many trials per (sigma_d, K).
 //
-// Every config has a field list, visit_fields(v), which calls
-// v(key, member, limits, doc) for each setting and v.section(key, member)
-// for each nested table. The same list drives TOML loading (unknown keys,
-// wrong types and out-of-range values are errors naming file, line and key),
-// the JSON written to run.json, and `--set key=value` overrides; see
-// experiment_config.hpp.
+// Every config reuses the core's option structs (FeatureSpec,
+// TrainingDataOptions, AlphaSearchOptions, ControlMetrics) and has a field
+// list, visit_fields(v) (fields.hpp), which calls v(key, member, limits, doc)
+// for each setting and v.section(key, member) for each nested table. The same
+// list drives TOML loading, the JSON written to run.json and `--set
+// key=value` overrides; see experiment_config.hpp.
 //
-// Seeding: trial t at grid point g of figure N uses
-// derive_seed(seed, {N, g, t}) (monte_carlo.hpp); within a trial the
-// training data use derive_seed(s, {0}), the process noise derive_seed(s,
-// {1}) and dW derive_seed(s, {2}). Alternative readings of the same figure
-// reuse the same streams (common random numbers), so the difference between
-// readings is not sampling noise between different draws.
+// Seeding: trial t at grid point g of an experiment with seed_stream e uses
+// derive_seed(seed, {e, g, t}) (monte_carlo.hpp); a control task is the
+// single trial (0, 0). Within a trial the training data use derive_seed(s,
+// {0}), the process noise (or the measurement noise of a prediction sweep)
+// derive_seed(s, {1}) and dW derive_seed(s, {2}). Alternative readings of the
+// same experiment reuse the same streams (common random numbers), so the
+// difference between readings is not sampling noise between different draws.
+//
+// Caps: every size a config can set is bounded (the constants below and the
+// core's kMaxTrainPoints, kMaxRecordedSteps, ...), and every error names the
+// key, so that no file can ask for unbounded memory or time.
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <cstdint>
-#include <limits>
+#include <functional>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <variant>
 #include <vector>
 
 #include "ngrc/core/closed_loop.hpp"
+#include "ngrc/core/enum_names.hpp"
 #include "ngrc/core/features.hpp"
-#include "ngrc/experiments/monte_carlo.hpp"
+#include "ngrc/core/fields.hpp"
 #include "ngrc/core/orbits.hpp"
 #include "ngrc/core/plant.hpp"
 #include "ngrc/core/region.hpp"
 #include "ngrc/core/ridge.hpp"
 #include "ngrc/core/train.hpp"
+#include "ngrc/core/training_data.hpp"
+#include "ngrc/experiments/monte_carlo.hpp"
 
 namespace ngrc {
 
-/// Bounds of a numeric setting (inclusive); checked on load and by validate().
-struct Limits {
-  double min = -std::numeric_limits<double>::infinity();
-  double max = std::numeric_limits<double>::infinity();
-};
-inline constexpr Limits kAny{};
-inline constexpr Limits kNonNegative{0.0, std::numeric_limits<double>::infinity()};
-inline constexpr Limits kPositive{std::numeric_limits<double>::min(),
-                                  std::numeric_limits<double>::infinity()};
-inline constexpr Limits kAtLeastOne{1.0, std::numeric_limits<double>::infinity()};
+// ---------------------------------------------------------------- caps --
 
-/// Which plant, with parameter overrides (e.g. a = 1.2).
+/// Trials per grid point of a sweep.
+inline constexpr int kMaxTrials = 1'000'000;
+/// Trials x grid points of one sweep: the whole run's work, and the size of
+/// its result table (tens of bytes per trial).
+inline constexpr long long kMaxSweepTrials = 10'000'000;
+/// Entries of a `sigmas` list.
+inline constexpr int kMaxNoiseLevels = 1'000;
+/// Entries of a `gains` list, and points of a K grid.
+inline constexpr int kMaxGains = 10'000;
+/// Points and transient iterations of an attractor.
+inline constexpr int kMaxAttractorPoints = 10'000'000;
+/// Characters of an experiment name.
+inline constexpr std::size_t kMaxExperimentNameLength = 64;
+
+// ------------------------------------------------------------- settings --
+
+/// How an error names a setting: key -> "FILE:LINE: key 'k'" for a file,
+/// "key 'k'" by default. Every validate() below prefixes its InputError with
+/// it, so that a loader can add file and line.
+using SettingLocator = std::function<std::string(std::string_view key)>;
+/// "key 'K'".
+[[nodiscard]] std::string key_only(std::string_view key);
+
+/// Checks that `name` is a safe file stem: 1 to kMaxExperimentNameLength
+/// characters, letters, digits, '_', '-' and '.', not starting with '.' (so
+/// no path separator, no "..", no hidden file). Throws InputError "AT: ...",
+/// with AT = at("name").
+void check_experiment_name(std::string_view name, const SettingLocator& at = key_only);
+
+/// Which plant, with parameter overrides. `parameters` holds only overrides:
+/// a parameter not listed keeps the named plant's own default.
 struct PlantConfig {
-  std::string name = "henon";                                   ///< registry name
-  ParameterMap parameters{{"a", 1.4}, {"b", 0.3}, {"g", 1.0}};  ///< parameter values by name
+  std::string name = "henon";  ///< registry name (plant.hpp, plant_names())
+  ParameterMap parameters;     ///< overrides by name, e.g. a = 1.2
   template <class V>
   void visit_fields(V& v) {
     v("name", name, kAny, "plant registry name");
-    v("parameters", parameters, kAny, "parameter overrides by name, e.g. a = 1.4");
+    v("parameters", parameters, kAny, "parameter overrides by name, e.g. a = 1.2");
   }
-  /// Throws InputError (unknown plant or parameter).
-  [[nodiscard]] std::unique_ptr<Plant> make() const;
+  /// Throws InputError at("plant.name") for an unknown plant,
+  /// at("plant.parameters.q") "henon has no parameter 'q' (a, b, g)" for an
+  /// unknown parameter, at("plant.parameters") for a value the plant refuses.
+  void validate(const SettingLocator& at = key_only) const;
+  /// validate(), then the plant.
+  [[nodiscard]] std::unique_ptr<Plant> make(const SettingLocator& at = key_only) const;
 };
 
-/// The NG-RC features (features.hpp) without the dimensions, which come from
-/// the plant.
-struct FeatureConfig {
-  std::vector<int> observed{0, 1};  ///< state components in X
-  std::vector<int> outputs{0};      ///< state components in Y
-  int taps = 1;                     ///< k
-  int skip = 1;                     ///< s
-  std::vector<int> orders{2};       ///< monomial orders
-  bool constant = true;             ///< include c
-  double constant_value = 1.0;      ///< c
-  template <class V>
-  void visit_fields(V& v) {
-    v("observed", observed, kNonNegative, "observed state components (inputs X)");
-    v("outputs", outputs, kNonNegative, "predicted and controlled components (Y)");
-    v("taps", taps, kAtLeastOne, "time-delay taps k");
-    v("skip", skip, kAtLeastOne, "tap spacing s");
-    v("orders", orders, Limits{2, 16}, "monomial orders of O_nonlin");
-    v("constant", constant, kAny, "include the constant feature c");
-    v("constant_value", constant_value, kAny, "c");
-  }
-  /// The full spec for `plant`; throws InputError if it does not fit.
-  [[nodiscard]] FeatureSpec resolve(const Plant& plant) const;
-};
+/// The [features] section: a FeatureSpec whose state_dim and control_dim
+/// (not visited) are taken from `plant`. Throws InputError at("features").
+[[nodiscard]] FeatureSpec resolve_features(const FeatureSpec& features, const Plant& plant,
+                                           const SettingLocator& at = key_only);
 
-/// Training of the controller's model (Sec. VI: M_train = 10, no noise, alpha = 0).
-struct TrainingConfig {
-  int points = 10;       ///< M_train
-  double sigma_u = 0.1;  ///< perturbation during training
-  double noise = 0.0;    ///< process noise sigma on every state component during training
-  double alpha = 0.0;    ///< ridge parameter
+/// The [training] section of a control task or noise sweep: the data
+/// generator's options (training_data.hpp) and the ridge parameter alpha.
+struct TrainingSettings {
+  TrainingDataOptions data;
+  double alpha = 0.0;  ///< ridge parameter
   template <class V>
   void visit_fields(V& v) {
-    v("points", points, kAtLeastOne, "M_train");
-    v("sigma_u", sigma_u, kNonNegative, "sigma_u of the training perturbation");
-    v("noise", noise, kNonNegative, "process noise sigma_d during training");
+    data.visit_fields(v);
     v("alpha", alpha, kNonNegative, "ridge parameter alpha");
   }
+  /// Throws InputError at("training.<field>").
+  void validate(const Plant& plant, const FeatureSpec& spec,
+                const SettingLocator& at = key_only) const;
+  /// The TrainOptions of one model.
+  [[nodiscard]] TrainOptions options(const FeatureSpec& spec, std::uint64_t seed) const;
 };
 
-// ---------------------------------------------------------------- fig2 --
+/// A visitor adapter that hides some keys of a struct's field list, for a
+/// section whose other fields an experiment sets itself (e.g. the sweep's
+/// M_train). Hidden keys are then unknown keys to a reader.
+template <class V>
+struct HideKeys {
+  V& v;
+  std::span<const std::string_view> hidden;
+  template <class T>
+  void operator()(std::string_view key, T& member, Limits limits, std::string_view doc) {
+    for (std::string_view h : hidden) {
+      if (h == key) return;
+    }
+    v(key, member, limits, doc);
+  }
+  template <class S>
+  void section(std::string_view key, S& member) {
+    v.section(key, member);
+  }
+};
 
-struct Fig2Config {
-  std::string figure = "fig2";
+/// The kinds of experiment, as named by `kind` in a file.
+enum class ExperimentKind { attractor, prediction_sweep, control_task, noise_sweep };
+template <>
+struct EnumNames<ExperimentKind> {
+  static constexpr std::array<std::pair<ExperimentKind, std::string_view>, 4> list{
+      {{ExperimentKind::attractor, "attractor"},
+       {ExperimentKind::prediction_sweep, "prediction_sweep"},
+       {ExperimentKind::control_task, "control_task"},
+       {ExperimentKind::noise_sweep, "noise_sweep"}}};
+};
+
+/// How an experiment ended.
+///  - completed: every trial ran and the result holds what was asked for;
+///  - cancelled: stopped through MonteCarloOptions::cancel, the result is
+///    partial and must not be used;
+///  - failed: the experiment produced nothing to report (e.g. the model of a
+///    control task could not be trained); `message` names the experiment and
+///    the cause, and callers exit non-zero.
+enum class ExperimentStatus { completed, cancelled, failed };
+template <>
+struct EnumNames<ExperimentStatus> {
+  static constexpr std::array<std::pair<ExperimentStatus, std::string_view>, 3> list{
+      {{ExperimentStatus::completed, "completed"},
+       {ExperimentStatus::cancelled, "cancelled"},
+       {ExperimentStatus::failed, "failed"}}};
+};
+
+// The fields every kind starts with: its name (names the output files), the
+// stream index e of derive_seed(seed, {e, g, t}) and the master seed.
+template <class V>
+void visit_experiment_header(V& v, std::string& name, std::uint64_t& seed_stream,
+                             std::uint64_t& seed) {
+  v("name", name, kAny, "names the output files: letters, digits, '_', '-', '.'");
+  v("seed_stream", seed_stream, kNonNegative, "experiment index e in derive_seed(seed, {e, ...})");
+  v("seed", seed, kAny, "master seed");
+}
+
+// ----------------------------------------------------------- attractor --
+
+struct AttractorConfig {
+  static constexpr ExperimentKind kind = ExperimentKind::attractor;
+  std::string name = "attractor";
+  std::uint64_t seed_stream = 0;
   std::uint64_t seed = 1;
   PlantConfig plant;
   int points = 500;      ///< attractor points kept
@@ -120,100 +203,102 @@ struct Fig2Config {
   int period = 4;        ///< the higher orbit shown
   template <class V>
   void visit_fields(V& v) {
-    v("figure", figure, kAny, "which figure");
-    v("seed", seed, kAny, "master seed");
+    visit_experiment_header(v, name, seed_stream, seed);
     v.section("plant", plant);
-    v("points", points, kAtLeastOne, "attractor points kept");
-    v("transient", transient, kNonNegative, "iterations discarded before them");
-    v("period", period, Limits{2, 64}, "period of the orbit shown");
+    v("points", points, Limits{1, kMaxAttractorPoints}, "attractor points kept");
+    v("transient", transient, Limits{0, kMaxAttractorPoints}, "iterations discarded first");
+    v("period", period, Limits{2, kMaxOrbitPeriod}, "period of the orbits found");
   }
+  /// Throws InputError naming the key (see SettingLocator).
+  void validate(const SettingLocator& at = key_only) const;
 };
 
-struct Fig2Result {
-  Eigen::MatrixXd attractor;                 ///< points x 2
-  std::vector<PeriodicOrbit> fixed_points;   ///< P_U1, P_U2 in orbits.hpp order
-  std::vector<PeriodicOrbit> period_orbits;  ///< orbits of `period`, first = P1..P4
-  std::vector<Region::Vertex> region;        ///< trapping region vertices (not closed)
+struct AttractorResult {
+  ExperimentStatus status = ExperimentStatus::completed;
+  std::string message;                       ///< why it failed (empty otherwise)
+  Eigen::MatrixXd attractor;                 ///< points x d_s
+  std::vector<PeriodicOrbit> fixed_points;   ///< in orbits.hpp order
+  std::vector<PeriodicOrbit> period_orbits;  ///< orbits of `period`
+  std::vector<Region::Vertex> region;        ///< sampling region vertices (not closed)
+  [[nodiscard]] bool ok() const { return status == ExperimentStatus::completed; }
 };
 
-[[nodiscard]] Fig2Result run_fig2(const Fig2Config& config);
+/// Fails (status failed) if the orbit leaves the finite numbers.
+[[nodiscard]] AttractorResult run_attractor(const AttractorConfig& config);
 
-// ---------------------------------------------------------------- fig3 --
+// ---------------------------------------------------- prediction_sweep --
 
-/// Where the noise sigma_d is in Fig. 3's data (the paper: "we inject noise
-/// into the map through d_x and d_y").
+/// Where the noise sigma_d is in the data of a prediction sweep.
 enum class NoiseReading {
   process,             ///< process noise in the map; train and test targets are noisy states
   process_clean_test,  ///< process noise in the map; test targets are the noise-free F(X_i, u_i)
-  measurement,         ///< clean map; the measured x, y carry the noise (inputs and targets)
+  measurement,         ///< clean map; the measured states carry the noise (inputs and targets)
 };
-[[nodiscard]] std::string_view to_string(NoiseReading reading);
-/// Throws InputError for an unknown name.
-void parse_enum(std::string_view text, NoiseReading& out);
+template <>
+struct EnumNames<NoiseReading> {
+  static constexpr std::array<std::pair<NoiseReading, std::string_view>, 3> list{
+      {{NoiseReading::process, "process"},
+       {NoiseReading::process_clean_test, "process_clean_test"},
+       {NoiseReading::measurement, "measurement"}}};
+};
+/// enum_name(reading).
+[[nodiscard]] inline std::string_view to_string(NoiseReading reading) {
+  return enum_name(reading);
+}
 
-// EscapeTest (when a Fig. 3 data trajectory is discarded) is defined in
-// training_data.hpp.
-[[nodiscard]] std::string_view to_string(EscapeTest test);
-/// Throws InputError for an unknown name.
-void parse_enum(std::string_view text, EscapeTest& out);
-
-struct AlphaSearchConfig {
-  double alpha_max = 1.0;
-  double log10_alpha_min = -16.0;
-  int points_per_decade = 4;
-  int refine_iterations = 40;
-  bool include_zero = true;
+/// The [training] section of a prediction sweep: TrainingDataOptions without
+/// points (M_train) and noise (sigma_d), which the sweep sets per grid point.
+struct PredictionTrainingView {
+  TrainingDataOptions& options;
   template <class V>
   void visit_fields(V& v) {
-    v("alpha_max", alpha_max, kPositive, "upper end of the alpha interval");
-    v("log10_alpha_min", log10_alpha_min, Limits{-300, 0}, "smallest non-zero alpha, 10^this");
-    v("points_per_decade", points_per_decade, kAtLeastOne, "log grid density");
-    v("refine_iterations", refine_iterations, kNonNegative, "golden-section steps");
-    v("include_zero", include_zero, kAny, "also try alpha = 0");
+    static constexpr std::array<std::string_view, 2> kHidden{"points", "noise"};
+    HideKeys<V> h{v, kHidden};
+    options.visit_fields(h);
   }
-  [[nodiscard]] AlphaSearchOptions options() const;
 };
 
-struct Fig3Config {
-  std::string figure = "fig3";
+struct PredictionSweepConfig {
+  static constexpr ExperimentKind kind = ExperimentKind::prediction_sweep;
+  std::string name = "prediction_sweep";
+  std::uint64_t seed_stream = 0;
   std::uint64_t seed = 1;
   int trials = 100;
   PlantConfig plant;
-  FeatureConfig features;
-  std::vector<double> sigmas{1e-5, 1e-4, 1e-3, 1e-2, 1e-1};  ///< sigma_d on x and y
+  FeatureSpec features;
+  std::vector<double> sigmas{1e-5, 1e-4, 1e-3, 1e-2, 1e-1};  ///< sigma_d on every component
   int m_train_min = 2;
   int m_train_max = 20;
-  int m_test = 50;
-  double sigma_u = 0.1;
+  /// The data generator; train_points (= M_train, swept) and noise_sigma
+  /// (= sigma_d, swept) are set per grid point and are not keys.
+  TrainingDataOptions training = [] {
+    TrainingDataOptions o;
+    o.test_points = 50;  // M_test
+    return o;
+  }();
   NoiseReading noise = NoiseReading::process;
-  AlphaSearchConfig alpha_search;
-  int report_m_train = 10;                  ///< M_train of the reported claims
-  EscapeTest escape = EscapeTest::diverge;  ///< see EscapeTest and report.md
-  double escape_bound = 1e3;
-  int max_restarts = 100000;
+  AlphaSearchOptions alpha_search;
+  int report_m_train = 10;  ///< M_train of the values a report quotes
   template <class V>
   void visit_fields(V& v) {
-    v("figure", figure, kAny, "which figure");
-    v("seed", seed, kAny, "master seed");
-    v("trials", trials, kAtLeastOne, "trials per (sigma_d, M_train)");
+    visit_experiment_header(v, name, seed_stream, seed);
+    v("trials", trials, Limits{1, kMaxTrials}, "trials per (sigma_d, M_train)");
     v.section("plant", plant);
     v.section("features", features);
     v("sigmas", sigmas, kNonNegative, "noise levels sigma_d");
-    v("m_train_min", m_train_min, kAtLeastOne, "smallest M_train");
-    v("m_train_max", m_train_max, kAtLeastOne, "largest M_train");
-    v("m_test", m_test, kAtLeastOne, "M_test");
-    v("sigma_u", sigma_u, kNonNegative, "sigma_u of the training perturbation");
+    v("m_train_min", m_train_min, Limits{1, kMaxTrainPoints}, "smallest M_train");
+    v("m_train_max", m_train_max, Limits{1, kMaxTrainPoints}, "largest M_train");
+    PredictionTrainingView view{training};
+    v.section("training", view);
     v("noise", noise, kAny, "process | process_clean_test | measurement");
     v.section("alpha_search", alpha_search);
-    v("report_m_train", report_m_train, kAtLeastOne, "M_train of the reported values");
-    v("escape", escape, kAny, "diverge | region: when a data trajectory is discarded");
-    v("escape_bound", escape_bound, kPositive, "|state| beyond this counts as diverged");
-    v("max_restarts", max_restarts, kNonNegative, "escapes before a dataset is given up");
+    v("report_m_train", report_m_train, Limits{1, kMaxTrainPoints},
+      "M_train of the values a report quotes");
   }
-  void validate() const;
+  void validate(const SettingLocator& at = key_only) const;
 };
 
-struct Fig3Point {
+struct PredictionPoint {
   double sigma = 0.0;
   int m_train = 0;
   Summary rmse;            ///< test RMSE at the selected alpha; a failed fit counts as failed
@@ -222,83 +307,95 @@ struct Fig3Point {
   double restarted = 0.0;  ///< fraction of datasets with at least one restart
 };
 
-struct Fig3Result {
-  RunOutcome outcome = RunOutcome::completed;
-  std::vector<Fig3Point> points;  ///< sigma-major, M_train minor
-  [[nodiscard]] const Fig3Point* find(double sigma, int m_train) const;
+struct PredictionSweepResult {
+  ExperimentStatus status = ExperimentStatus::completed;
+  std::string message;                  ///< why it failed (empty otherwise)
+  std::vector<PredictionPoint> points;  ///< sigma-major, M_train minor
+  [[nodiscard]] bool ok() const { return status == ExperimentStatus::completed; }
+  [[nodiscard]] const PredictionPoint* find(double sigma, int m_train) const;
 };
 
-[[nodiscard]] Fig3Result run_fig3(const Fig3Config& config, const MonteCarloOptions& mc);
+/// Fails (status failed) if no trial at any grid point gave an RMSE.
+[[nodiscard]] PredictionSweepResult run_prediction_sweep(const PredictionSweepConfig& config,
+                                                         const MonteCarloOptions& mc);
 
-// ------------------------------------------------------------ fig4/5/6 --
+// -------------------------------------------------------- control_task --
 
 struct ControlTaskConfig {
-  std::string figure = "fig4";
+  static constexpr ExperimentKind kind = ExperimentKind::control_task;
+  std::string name = "control_task";
+  std::uint64_t seed_stream = 0;
   std::uint64_t seed = 1;
   PlantConfig plant;
-  FeatureConfig features;
-  TrainingConfig training;
-  std::string target = "fixed:2";  ///< target.hpp syntax
-  std::string start = "fixed:1";   ///< "fixed:N" or "x,y"
-  std::vector<double> gains{0.0, 0.3, 0.6, 0.9};
-  int steps = 100;
-  double threshold = 0.01;  ///< first_below threshold for the relative error
+  FeatureSpec features;
+  TrainingSettings training;
+  std::string target;  ///< required: target_syntax.hpp (fixed:N, orbit:P[@J], seq:..., file:PATH)
+  std::string start;   ///< required: fixed:N or comma-separated values
+  std::vector<double> gains{0.0, 0.3, 0.6, 0.9};  ///< at most kMaxGains
+  /// Iterations N of each run; every run is recorded, so gains x (N + 1) is
+  /// capped at kMaxRecordedSteps.
+  int steps = 150;
+  double divergence_bound = ClosedLoopOptions{}.divergence_bound;
+  /// How callers score the runs (settled_at, rmse); a run shorter than
+  /// metrics.rmse_end has no RMSE.
+  ControlMetrics metrics;
   template <class V>
   void visit_fields(V& v) {
-    v("figure", figure, kAny, "which figure");
-    v("seed", seed, kAny, "master seed");
+    visit_experiment_header(v, name, seed_stream, seed);
     v.section("plant", plant);
     v.section("features", features);
     v.section("training", training);
     v("target", target, kAny, "desired trajectory: fixed:N | orbit:P[@J] | seq:... | file:PATH");
     v("start", start, kAny, "start state: fixed:N or comma-separated values");
-    v("gains", gains, kAny, "gains K");
-    v("steps", steps, kAtLeastOne, "iterations N");
-    v("threshold", threshold, kPositive, "relative-error threshold for first_below");
+    v("gains", gains, kAny, "gains K (K = k I)");
+    v("steps", steps, Limits{1, kMaxRecordedSteps}, "iterations N");
+    v("divergence_bound", divergence_bound, kPositive, "|state| that ends a run");
+    v.section("metrics", metrics);
   }
+  /// Also parses target and start (errors at("target"), at("start")).
+  void validate(const SettingLocator& at = key_only) const;
 };
-/// The paper's three tasks: fig4 (P_U1 -> P_U2), fig5 (period 4 from (-1, 0)),
-/// fig6 (+-1.5 from (0, 0), first target -1.5).
-[[nodiscard]] ControlTaskConfig control_task_defaults(std::string_view figure);
 
 struct ControlTaskResult {
+  ExperimentStatus status = ExperimentStatus::completed;
+  std::string message;                     ///< why it failed (empty otherwise)
   TrainStatus training = TrainStatus::ok;  ///< runs is empty unless ok
   std::vector<double> gains;
   std::vector<ClosedLoopResult> runs;  ///< one per gain, same model
   RidgeFit fit;                        ///< the model's training fit
+  [[nodiscard]] bool ok() const { return status == ExperimentStatus::completed; }
   [[nodiscard]] const ClosedLoopResult* at_gain(double k) const;
 };
 
+/// Fails (status failed, runs empty) if the model cannot be trained.
 [[nodiscard]] ControlTaskResult run_control_task(const ControlTaskConfig& config);
 
-// -------------------------------------------------------------- fig7/8 --
+// --------------------------------------------------------- noise_sweep --
 
 struct NoiseSweepConfig {
-  std::string figure = "fig7";
+  static constexpr ExperimentKind kind = ExperimentKind::noise_sweep;
+  std::string name = "noise_sweep";
+  std::uint64_t seed_stream = 0;
   std::uint64_t seed = 1;
   int trials = 100;
   PlantConfig plant;
-  FeatureConfig features;
-  TrainingConfig training;
-  std::string target = "fixed:2";
-  std::string start = "fixed:1";
-  std::vector<double> sigmas{1e-5, 1e-4, 1e-3, 1e-2, 1e-1};  ///< process noise on x and y
+  FeatureSpec features;
+  TrainingSettings training;
+  std::string target;                                        ///< required, as in ControlTaskConfig
+  std::string start;                                         ///< required
+  std::vector<double> sigmas{1e-5, 1e-4, 1e-3, 1e-2, 1e-1};  ///< process noise on every component
   double k_min = -1.0;
   double k_max = 1.0;
   double k_step = 0.1;
   int steps = 150;
-  int rmse_begin = 50;
-  int rmse_end = 150;
-  double failure_threshold = 1e3;       ///< RMSE above this (or non-finite) is a failure
-  double divergence_bound = 1e3;        ///< |state| above this ends the run (a failure)
-  double model_error = 0.0;             ///< sigma_dW = model_error * sigma_d (fig8: 1)
+  double divergence_bound = ClosedLoopOptions{}.divergence_bound;  ///< |state| that ends a run
+  double model_error = 0.0;             ///< sigma_dW = model_error * sigma_d
   bool perturb_control_weights = true;  ///< dW also perturbs W_u
-  double failure_k_max = 0.9;           ///< failure rates count runs with |K| <= this
+  ControlMetrics metrics;
   template <class V>
   void visit_fields(V& v) {
-    v("figure", figure, kAny, "which figure");
-    v("seed", seed, kAny, "master seed");
-    v("trials", trials, kAtLeastOne, "trials per (sigma_d, K)");
+    visit_experiment_header(v, name, seed_stream, seed);
+    v("trials", trials, Limits{1, kMaxTrials}, "trials per (sigma_d, K)");
     v.section("plant", plant);
     v.section("features", features);
     v.section("training", training);
@@ -308,26 +405,23 @@ struct NoiseSweepConfig {
     v("k_min", k_min, Limits{-10, 10}, "first gain K");
     v("k_max", k_max, Limits{-10, 10}, "last gain K");
     v("k_step", k_step, Limits{1e-6, 20}, "gain step");
-    v("steps", steps, kAtLeastOne, "iterations N");
-    v("rmse_begin", rmse_begin, kNonNegative, "first iteration of the RMSE window");
-    v("rmse_end", rmse_end, kNonNegative, "last iteration of the RMSE window");
-    v("failure_threshold", failure_threshold, kPositive, "RMSE counted as failure above this");
+    v("steps", steps, Limits{1, kMaxRecordedSteps}, "iterations N");
     v("divergence_bound", divergence_bound, kPositive, "|state| that ends a run");
     v("model_error", model_error, kNonNegative, "sigma_dW / sigma_d");
     v("perturb_control_weights", perturb_control_weights, kAny, "dW also perturbs W_u");
-    v("failure_k_max", failure_k_max, kNonNegative, "failure rates over |K| <= this");
+    v.section("metrics", metrics);
   }
-  void validate() const;
-  /// k_min, k_min + k_step, ... <= k_max, each rounded to 12 decimals.
+  void validate(const SettingLocator& at = key_only) const;
+  /// k_min, k_min + k_step, ... <= k_max, each rounded to 12 decimals
+  /// (at most kMaxGains of them).
   [[nodiscard]] std::vector<double> gains() const;
 };
-[[nodiscard]] NoiseSweepConfig noise_sweep_defaults(std::string_view figure);
 
 struct SweepLevel {
   double sigma = 0.0;
   std::vector<Summary> rmse;  ///< one per gain
   int best_gain = -1;         ///< index of the smallest mean RMSE (-1: all failed)
-  int runs_in_band = 0;       ///< runs with |K| <= failure_k_max
+  int runs_in_band = 0;       ///< runs with |K| <= metrics.failure_band
   int failures_in_band = 0;
   int failures_total = 0;
   [[nodiscard]] double failure_rate() const {
@@ -336,24 +430,28 @@ struct SweepLevel {
 };
 
 struct NoiseSweepResult {
-  RunOutcome outcome = RunOutcome::completed;
+  ExperimentStatus status = ExperimentStatus::completed;
+  std::string message;  ///< why it failed (empty otherwise)
   std::vector<double> gains;
   std::vector<SweepLevel> levels;  ///< one per sigma
+  int training_failures = 0;       ///< trials whose model could not be trained
+  [[nodiscard]] bool ok() const { return status == ExperimentStatus::completed; }
 };
 
+/// Fails (status failed) if the model of any trial cannot be trained: such a
+/// trial is not a control run, and counting it as a failed run would bias
+/// the failure rate. The levels are still filled (those trials counted as
+/// failures) for inspection.
 [[nodiscard]] NoiseSweepResult run_noise_sweep(const NoiseSweepConfig& config,
                                                const MonteCarloOptions& mc);
 
 // ------------------------------------------------------------- any --
 
-using ExperimentConfig = std::variant<Fig2Config, Fig3Config, ControlTaskConfig, NoiseSweepConfig>;
+using ExperimentConfig =
+    std::variant<AttractorConfig, PredictionSweepConfig, ControlTaskConfig, NoiseSweepConfig>;
 
-/// The paper's settings for fig2 ... fig8 (the same as experiments/<fig>.toml).
-[[nodiscard]] ExperimentConfig default_config(std::string_view figure);
-[[nodiscard]] std::string_view figure_of(const ExperimentConfig& config);
-/// The figure number N of "figN" (the experiment index in derive_seed).
-[[nodiscard]] int figure_number(std::string_view figure);
-/// All figure names the experiments know: fig2 ... fig8.
-[[nodiscard]] const std::vector<std::string>& experiment_names();
+[[nodiscard]] ExperimentKind kind_of(const ExperimentConfig& config);
+/// The config's name (names the output files).
+[[nodiscard]] const std::string& name_of(const ExperimentConfig& config);
 
 }  // namespace ngrc

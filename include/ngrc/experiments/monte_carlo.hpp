@@ -17,12 +17,14 @@
 //    not run keep default-constructed results and must not be used.
 //
 // Failure accounting and aggregation (Sec. VI C of the paper): a trial whose
-// metric is non-finite or above `failure_threshold` (1e3 by default) has
-// failed; it is counted and excluded from the mean. The standard error is the
-// sample standard deviation (with the n - 1 denominator) divided by sqrt(n),
-// n the number of non-failed trials; it is NaN when n < 2.
+// metric is non-finite or above `failure_threshold` (for control runs
+// ControlMetrics::failure_threshold, closed_loop.hpp) has failed; it is
+// counted and excluded from the mean. The standard error is the sample
+// standard deviation (with the n - 1 denominator) divided by sqrt(n), n the
+// number of non-failed trials; it is NaN when n < 2.
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <cstddef>
@@ -31,23 +33,38 @@
 #include <limits>
 #include <span>
 #include <string_view>
+#include <utility>
 #include <vector>
+
+#include "ngrc/core/enum_names.hpp"
 
 namespace ngrc {
 
 enum class RunOutcome { completed, cancelled };
-[[nodiscard]] std::string_view to_string(RunOutcome outcome);
+template <>
+struct EnumNames<RunOutcome> {
+  static constexpr std::array<std::pair<RunOutcome, std::string_view>, 2> list{
+      {{RunOutcome::completed, "completed"}, {RunOutcome::cancelled, "cancelled"}}};
+};
+/// enum_name(outcome).
+[[nodiscard]] inline std::string_view to_string(RunOutcome outcome) {
+  return enum_name(outcome);
+}
+
+/// The most worker threads a run accepts (TBB itself fails far above this,
+/// and each thread reserves a stack).
+inline constexpr int kMaxThreads = 1024;
 
 /// Called with (trials done, trials in total).
 using ProgressCallback = std::function<void(std::size_t, std::size_t)>;
 
 struct MonteCarloOptions {
-  std::uint64_t seed = 1;                     ///< the run's master seed
-  std::uint64_t experiment = 0;               ///< experiment id, first index of derive_seed
-  int threads = 0;                            ///< worker threads; 0: all hardware threads
+  std::uint64_t seed = 1;        ///< the run's master seed
+  std::uint64_t experiment = 0;  ///< experiment id, first index of derive_seed
+  int threads = 0;               ///< worker threads, 0..kMaxThreads; 0: all hardware threads
   const std::atomic<bool>* cancel = nullptr;  ///< set to true to stop early
   ProgressCallback progress;                  ///< optional, see above
-  /// Throws InputError for a negative thread count.
+  /// Throws InputError for a thread count outside 0..kMaxThreads.
   void validate() const;
 };
 
@@ -58,6 +75,7 @@ struct MonteCarloOptions {
 /// Runs body(grid_point, trial, seed) for every grid_point < grid_points and
 /// trial < trials. `body` must write its result only into storage owned by
 /// its (grid_point, trial) slot. Exceptions thrown by `body` propagate.
+/// Throws InputError if grid_points x trials overflows.
 RunOutcome run_trials(std::size_t grid_points, std::size_t trials, const MonteCarloOptions& options,
                       const std::function<void(std::size_t, std::size_t, std::uint64_t)>& body);
 
