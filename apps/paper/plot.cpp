@@ -1,14 +1,9 @@
-// gnuplot scripts for the paper's figures, and rendering them (see plot.hpp).
-//
-// Each script is generated from the CSV it plots: the C++ side reads the CSV
-// to find the series (the sigma_d or K values, the x_des levels, the labelled
-// points) and writes one explicit plot clause per series, selecting its rows
-// by comparing the CSV text of the key column (`strcol(1) eq "1e-05"`), so no
-// floating-point equality is involved. The script loops over the two
-// terminals, so one run of `gnuplot figN.gp` writes figN.png and figN.svg.
+// gnuplot scripts for the figures, from embedded templates filled from the
+// results and configurations (see plot.hpp), and rendering them.
 #include "paper/plot.hpp"
 
 #include <fcntl.h>
+#include <fmt/format.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -19,545 +14,98 @@
 #include <cstdlib>
 #include <cstring>
 #include <limits>
-#include <map>
-#include <optional>
-#include <ostream>
-#include <sstream>
+#include <set>
+#include <stdexcept>
+#include <vector>
 
+#include "ngrc/core/closed_loop_io.hpp"
 #include "ngrc/core/error.hpp"
 #include "ngrc/core/io.hpp"
+#include "paper/embedded.hpp"
+#include "paper/figure_data.hpp"
 
 namespace ngrc {
 namespace {
 
 namespace fs = std::filesystem;
 
-// ---------------------------------------------------------------- CSV -----
+// -------------------------------------------------------- templates -----
 
-// A CSV file split into cells, with the header checked against a schema.
-struct Table {
-  std::string source;  // for error messages
-  std::vector<std::string> header;
-  std::vector<std::vector<std::string>> rows;
-  std::vector<int> line;  // 1-based source line of each row
-
-  [[nodiscard]] int column(std::string_view name) const {
-    for (std::size_t c = 0; c < header.size(); ++c)
-      if (header[c] == name) return static_cast<int>(c);
-    throw InputError(source + ": no column '" + std::string(name) + "'");
+std::string_view embedded_template(std::string_view kind) {
+  const std::string path = fmt::format("plots/{}.gp", kind);
+  for (const auto& f : embedded_files()) {
+    if (f.path == path) return f.text;
   }
-  [[nodiscard]] const std::string& cell(std::size_t row, int col) const { return rows[row][col]; }
-  [[nodiscard]] std::string where(std::size_t row) const {
-    return source + ":" + std::to_string(line[row]);
-  }
-};
-
-std::vector<std::string> split_csv_line(std::string_view text) {
-  std::vector<std::string> cells;
-  std::size_t start = 0;
-  while (true) {
-    const std::size_t comma = text.find(',', start);
-    std::string_view cell = text.substr(
-        start, comma == std::string_view::npos ? std::string_view::npos : comma - start);
-    while (!cell.empty() && (cell.front() == ' ' || cell.front() == '\t')) cell.remove_prefix(1);
-    while (!cell.empty() && (cell.back() == ' ' || cell.back() == '\t')) cell.remove_suffix(1);
-    cells.emplace_back(cell);
-    if (comma == std::string_view::npos) break;
-    start = comma + 1;
-  }
-  return cells;
+  throw std::logic_error(fmt::format("apps/paper/{} was not embedded", path));
 }
 
-Table parse_table(std::string_view text, std::string source,
-                  const std::vector<std::string>& schema) {
-  Table table;
-  table.source = std::move(source);
-  int line_no = 0;
-  bool have_header = false;
-  std::size_t pos = 0;
-  while (pos <= text.size()) {
-    std::size_t end = text.find('\n', pos);
-    if (end == std::string_view::npos) end = text.size();
-    std::string_view line = text.substr(pos, end - pos);
-    pos = end + 1;
-    ++line_no;
-    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-    if (line.empty() || line.front() == '#') {
-      if (end == text.size()) break;
-      continue;
-    }
-    auto cells = split_csv_line(line);
-    if (!have_header) {
-      if (cells != schema) {
-        std::string expected;
-        for (const auto& name : schema) expected += (expected.empty() ? "" : ",") + name;
-        throw InputError(table.source + ":" + std::to_string(line_no) + ": header '" +
-                         std::string(line) + "' is not the expected '" + expected + "'");
-      }
-      table.header = std::move(cells);
-      have_header = true;
-    } else {
-      if (cells.size() != schema.size()) {
-        throw InputError(table.source + ":" + std::to_string(line_no) + ": " +
-                         std::to_string(cells.size()) + " fields, expected " +
-                         std::to_string(schema.size()));
-      }
-      table.rows.push_back(std::move(cells));
-      table.line.push_back(line_no);
-    }
-    if (end == text.size()) break;
-  }
-  if (!have_header) throw InputError(table.source + ": empty file (no header row)");
-  if (table.rows.empty()) throw InputError(table.source + ": no data rows");
-  return table;
+// A string literal of gnuplot markup we wrote ourselves (enhanced text such
+// as "σ_d = 10^{-5}", no quotes or backslashes).
+std::string markup(std::string_view text) {
+  return fmt::format("\"{}\"", text);
 }
 
-// A number from the CSV, keeping its text: the text is what the script
-// compares against, the value is for ordering and labels. Only characters of
-// a decimal number are accepted, so the text is safe inside a gnuplot string.
-struct Number {
-  std::string text;
-  double value = 0.0;
-};
-
-Number number_cell(const Table& table, std::size_t row, int col) {
-  const std::string& text = table.cell(row, col);
-  const std::string what = table.where(row) + ": column '" + table.header[col] + "'";
-  if (text.empty() || text.find_first_not_of("0123456789+-.eE") != std::string::npos) {
-    throw InputError(what + ": '" + text + "' is not a number");
-  }
-  return {text, parse_finite_double(text, what)};
-}
-
-// A finite number in a cell, or nothing for an empty, "nan" or "inf" cell.
-std::optional<double> optional_number(const Table& table, std::size_t row, int col) {
-  const std::string& text = table.cell(row, col);
-  if (text.empty() || text == "nan" || text == "inf" || text == "-inf") return std::nullopt;
-  return number_cell(table, row, col).value;
-}
-
-// The distinct values of a numeric column, in order of first appearance.
-std::vector<Number> distinct_numbers(const Table& table, std::string_view column) {
-  const int col = table.column(column);
-  std::vector<Number> out;
-  for (std::size_t r = 0; r < table.rows.size(); ++r) {
-    Number n = number_cell(table, r, col);
-    const bool seen =
-        std::any_of(out.begin(), out.end(), [&](const Number& m) { return m.text == n.text; });
-    if (!seen) out.push_back(std::move(n));
-  }
-  return out;
-}
-
-// True if some row has a positive number in `column` (empty, "nan" and
-// "inf" cells skipped: gnuplot skips them too).
-bool any_positive(const Table& table, std::string_view column) {
-  const int col = table.column(column);
-  for (std::size_t r = 0; r < table.rows.size(); ++r) {
-    const auto value = optional_number(table, r, col);
-    if (value && *value > 0.0) return true;
-  }
-  return false;
-}
-
-// The lower end of a log y axis that shows every error bar's lower end (as
-// drawn: clamped to a tenth of the mean) and every reference level, with a
-// margin, so that a dashed level never sits on the border.
-double log_axis_floor(const Table& t, std::string_view mean_col, std::string_view se_col,
-                      const std::vector<Number>& levels) {
-  const int m = t.column(mean_col), e = t.column(se_col);
-  double lo = std::numeric_limits<double>::infinity();
-  for (std::size_t r = 0; r < t.rows.size(); ++r) {
-    const auto mean = optional_number(t, r, m);
-    if (!mean || *mean <= 0.0) continue;
-    const double se = optional_number(t, r, e).value_or(0.0);
-    lo = std::min(lo, *mean - se > 0.0 ? *mean - se : *mean / 10.0);
-  }
-  for (const auto& level : levels)
-    if (level.value > 0.0) lo = std::min(lo, level.value);
-  return std::isfinite(lo) ? lo / 2.5 : 1e-6;
-}
-
-// -------------------------------------------------------- script text -----
-
-// The default colour cycle of matplotlib (tab10), which the paper's figures use.
-const char* colour(std::size_t i) {
-  static const char* const kColours[] = {"#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd",
-                                         "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf"};
-  return kColours[i % 10];
-}
-
-// "10^{-5}" for an exact power of ten, otherwise "m×10^{e}" or the CSV text.
-std::string power_of_ten_label(const Number& n) {
-  if (n.value > 0.0) {
-    const double e = std::round(std::log10(n.value));
-    const double p = std::pow(10.0, e);
-    if (std::abs(n.value - p) <= 1e-9 * p) {
-      return e == 0.0 ? "1" : "10^{" + std::to_string(static_cast<int>(e)) + "}";
-    }
-  }
-  return n.text;
-}
-
-// A gnuplot expression for the value of column `col` on the rows whose
-// column `key_col` reads `key` (and 1/0, i.e. skipped, elsewhere).
-std::string select(int key_col, const std::string& key, const std::string& value) {
-  return "(strcol(" + std::to_string(key_col + 1) + ") eq \"" + key + "\" ? " + value + " : 1/0)";
-}
-
-std::string col(const Table& table, std::string_view name) {
-  std::string text = "$";
-  text += std::to_string(table.column(name) + 1);
-  return text;
-}
-
-// Gnuplot text for a number (the CSV text when it came from the CSV).
+// A gnuplot number: the exact round-trip text (the CSV's text of the value).
 std::string num(double v) {
   return format_double(v);
 }
 
-struct Canvas {
-  int width = 1000;
-  int height = 750;
-};
-
-struct FigureSpec {
-  const char* name;
-  const char* title;  // the paper's figure, in words
-  std::vector<std::string> schema;
-};
-
-const std::vector<FigureSpec>& figure_specs() {
-  static const std::vector<FigureSpec> specs = {
-      {"fig2",
-       "Fig. 2: the Henon attractor, its fixed points, period-4 orbit and trapping region",
-       {"set", "index", "x", "y"}},
-      {"fig3",
-       "Fig. 3: one-step prediction RMSE against M_train for each noise level sigma_d",
-       {"sigma_d", "m_train", "trials", "rmse_mean", "rmse_se", "alpha_mean", "alpha_se"}},
-      {"fig4",
-       "Fig. 4: control from P_U1 to P_U2, x, y and u against iteration for each K",
-       {"gain", "iteration", "x", "y", "u", "x_des", "relative_error"}},
-      {"fig5",
-       "Fig. 5: control to the period-4 orbit, x, y and u against iteration for each K",
-       {"gain", "iteration", "x", "y", "u", "x_des", "relative_error"}},
-      {"fig6",
-       "Fig. 6: control between x = -1.5 and 1.5, x, y and u against iteration for each K",
-       {"gain", "iteration", "x", "y", "u", "x_des", "relative_error"}},
-      {"fig7",
-       "Fig. 7: mean RMSE of x - x_des (iterations 50-150) against K, noise sigma_d",
-       {"sigma_d", "gain", "trials", "failures", "rmse_mean", "rmse_se"}},
-      {"fig8",
-       "Fig. 8: mean RMSE of x - x_des against K, noise sigma_d and modelling error "
-       "sigma_dW = sigma_d",
-       {"sigma_d", "gain", "trials", "failures", "rmse_mean", "rmse_se"}},
-  };
-  return specs;
+// Gnuplot array initialisers: "a", "b" / 1, 2.
+std::string string_list(const std::vector<std::string>& items) {
+  std::string out;
+  for (const auto& item : items) out += (out.empty() ? "" : ", ") + item;
+  return out;
 }
 
-const FigureSpec& find_spec(std::string_view figure) {
-  for (const auto& spec : figure_specs())
-    if (figure == spec.name) return spec;
-  std::string known;
-  for (const auto& spec : figure_specs())
-    known += (known.empty() ? "" : ", ") + std::string(spec.name);
-  throw InputError("unknown figure '" + std::string(figure) + "' (known: " + known + ")");
-}
-
-// ------------------------------------------------------------- fig2 -------
-
-std::string body_fig2(const Table& t) {
-  const int set_col = t.column("set");
-  const int index_col = t.column("index");
-  double xmin = 1e300, xmax = -1e300, ymin = 1e300, ymax = -1e300;
-  std::map<std::string, double> min_index;
-  for (std::size_t r = 0; r < t.rows.size(); ++r) {
-    const double x = number_cell(t, r, t.column("x")).value;
-    const double y = number_cell(t, r, t.column("y")).value;
-    const double idx = number_cell(t, r, index_col).value;
-    xmin = std::min(xmin, x), xmax = std::max(xmax, x);
-    ymin = std::min(ymin, y), ymax = std::max(ymax, y);
-    const std::string& set = t.cell(r, set_col);
-    auto it = min_index.find(set);
-    if (it == min_index.end() || idx < it->second) min_index[set] = idx;
-  }
-  const double mx = 0.06 * (xmax - xmin), my = 0.08 * (ymax - ymin);
-  std::ostringstream s;
-  s << "set xlabel \"x\"\nset ylabel \"y\"\n"
-    << "set xrange [" << num(xmin - mx) << ":" << num(xmax + mx) << "]\n"
-    << "set yrange [" << num(ymin - my) << ":" << num(ymax + my) << "]\n"
-    << "set key bottom right box opaque\n"
-    << "set style textbox opaque noborder margins 1,1\n"
-    << "set grid lc rgb \"#dddddd\"\n";
-  std::vector<std::string> clauses;
-  const std::string y = "$4";
-  auto has = [&](const char* set) { return min_index.count(set) != 0; };
-  if (has("trapping_region")) {
-    clauses.push_back("datafile using 3:" + select(set_col, "trapping_region", y) +
-                      " with lines dt 2 lw 2 lc rgb \"black\" title \"trapping region\"");
-  }
-  if (has("attractor")) {
-    clauses.push_back("datafile using 3:" + select(set_col, "attractor", y) +
-                      " with points pt 2 ps 0.8 lc rgb \"" + colour(0) +
-                      "\" title \"attractor (500 points)\"");
-  }
-  if (has("fixed_point")) {
-    clauses.push_back("datafile using 3:" + select(set_col, "fixed_point", y) +
-                      " with points pt 5 ps 2 lc rgb \"" + colour(1) +
-                      "\" title \"fixed points P_{U1}, P_{U2}\"");
-    clauses.push_back("datafile using 3:" + select(set_col, "fixed_point", y) +
-                      ":(sprintf(\"P_{U%d}\", $2 - " + num(min_index["fixed_point"]) +
-                      " + 1)) with labels boxed offset char 2.2,1.1 font \",16\" notitle");
-  }
-  if (has("period4")) {
-    clauses.push_back("datafile using 3:" + select(set_col, "period4", y) +
-                      " with points pt 7 ps 2 lc rgb \"" + colour(3) +
-                      "\" title \"period-4 orbit P_1 … P_4\"");
-    clauses.push_back("datafile using 3:" + select(set_col, "period4", y) +
-                      ":(sprintf(\"P_{%d}\", $2 - " + num(min_index["period4"]) +
-                      " + 1)) with labels boxed offset char 1.6,1.1 font \",16\" notitle");
-  }
-  s << "plot ";
-  for (std::size_t i = 0; i < clauses.size(); ++i) {
-    s << (i ? ", \\\n     " : "") << clauses[i];
-  }
-  s << "\n";
-  return s.str();
-}
-
-// ------------------------------------------------------------- fig3 -------
-
-// The clauses of one mean +- s.e. series: error bars (drawn first), then the
-// line with points on top, and optionally a dashed reference line. `value`
-// and `se` are gnuplot expressions for the mean and the standard error; on a
-// log axis a bar longer than its mean is clamped to a tenth of the mean below.
-std::string mean_se_series(int key_col, const Number& key, const std::string& value,
-                           const std::string& se, std::size_t index, const std::string& title,
-                           bool reference_line) {
-  const std::string c = colour(index);
-  std::ostringstream s;
-  s << "datafile using 2:" << select(key_col, key.text, value) << ":"
-    << select(key_col, key.text,
-              "(" + value + "-" + se + " > 0 ? " + value + "-" + se + " : " + value + "/10)")
-    << ":" << select(key_col, key.text, "(" + value + "+" + se + ")")
-    << " with yerrorbars pt 0 lw 1.2 lc rgb \"" << c << "\" notitle, \\\n     "
-    << "datafile using 2:" << select(key_col, key.text, value)
-    << " with linespoints pt 7 ps 0.8 lw 1.5 lc rgb \"" << c << "\" title \"" << title << "\"";
-  if (reference_line) {
-    s << ", \\\n     " << key.text << " with lines dt 2 lw 1 lc rgb \"" << c << "\" notitle";
-  }
-  return s.str();
-}
-
-// "σ_d = 10^{-5}", with " (no data)" when none of the series' rows has a
-// value to plot (e.g. every trial failed), so an empty legend entry explains
-// itself.
-std::string series_title(const Table& t, int key_col, const Number& key,
-                         std::string_view mean_col) {
-  const int m = t.column(mean_col);
-  bool any = false;
-  for (std::size_t r = 0; r < t.rows.size() && !any; ++r) {
-    if (t.cell(r, key_col) != key.text) continue;
-    const auto v = optional_number(t, r, m);
-    any = v && *v > 0.0;
-  }
-  return "σ_d = " + power_of_ten_label(key) + (any ? "" : " (no data)");
-}
-
-std::string body_fig3(const Table& t) {
-  const int key = t.column("sigma_d");
-  const auto sigmas = distinct_numbers(t, "sigma_d");
-  const std::string rmse = col(t, "rmse_mean"), rse = col(t, "rmse_se"),
-                    alpha = col(t, "alpha_mean"), ase = col(t, "alpha_se");
-  const bool alpha_panel = any_positive(t, "alpha_mean");
-  std::ostringstream s;
-  s << "set logscale y\nset format y \"10^{%L}\"\n"
-    << "set grid lc rgb \"#dddddd\"\nset xrange [1.5:20.5]\nset xtics 2,2,20\nset mxtics 2\n"
-    << "set key outside right top title \"noise level\"\n";
-  // Fixed margins, so both panels have the same width whatever the key.
-  s << "set lmargin 12\nset rmargin 30\n";
-  if (alpha_panel) s << "set multiplot layout 2,1\n";
-  s << "set yrange [" << num(log_axis_floor(t, "rmse_mean", "rmse_se", sigmas)) << ":*]\n"
-    << "set ylabel \"RMSE\"\nset xlabel \"M_{train}\"\n"
-    << "set title \"One-step prediction RMSE on M_{test} = 50 (mean ± s.e.; dashed: σ_d)\"\n"
-    << "plot ";
-  for (std::size_t i = 0; i < sigmas.size(); ++i) {
-    if (i) s << ", \\\n     ";
-    s << mean_se_series(key, sigmas[i], rmse, rse, i, series_title(t, key, sigmas[i], "rmse_mean"),
-                        true);
-  }
-  s << "\n";
-  if (alpha_panel) {
-    const std::string positive = "(" + alpha + " > 0 ? " + alpha + " : 1/0)";
-    s << "unset key\nset ylabel \"optimal α\"\n"
-      << "set yrange [" << num(log_axis_floor(t, "alpha_mean", "alpha_se", {})) << ":*]\n"
-      << "set title \"Optimal ridge parameter α (mean ± s.e.; α = 0 is off the log axis)\"\n"
-      << "plot ";
-    for (std::size_t i = 0; i < sigmas.size(); ++i) {
-      if (i) s << ", \\\n     ";
-      s << mean_se_series(key, sigmas[i], positive, ase, i,
-                          series_title(t, key, sigmas[i], "alpha_mean"), false);
-    }
-    s << "\nunset multiplot\n";
-  }
-  return s.str();
-}
-
-// --------------------------------------------------------- fig4 - fig6 ----
-
-std::string body_control(const Table& t, std::string_view figure, int max_iteration) {
-  const int key = t.column("gain");
-  const auto gains = distinct_numbers(t, "gain");
-  // The dashed x_des levels: distinct values (to 1e-9 relative), sorted.
-  std::vector<double> levels;
-  for (const auto& n : distinct_numbers(t, "x_des")) {
-    const bool close = std::any_of(levels.begin(), levels.end(), [&](double v) {
-      return std::abs(v - n.value) <= 1e-9 * std::max(1.0, std::abs(v));
-    });
-    if (!close) levels.push_back(n.value);
-  }
-  std::sort(levels.begin(), levels.end());
-  int last = 0;
-  for (std::size_t r = 0; r < t.rows.size(); ++r)
-    last = std::max(last, static_cast<int>(number_cell(t, r, t.column("iteration")).value));
-  const int xmax = std::max(1, std::min(last, max_iteration));
-
-  std::string task = "control from P_{U1} to x_{des} = x_{U2}";
-  if (figure == "fig5") task = "control to the period-4 orbit P_1 → P_2 → P_3 → P_4";
-  if (figure == "fig6") task = "control between x = −1.5 and x = 1.5";
-
-  std::ostringstream s;
-  s << "set multiplot layout 3,1 title \"" << task << " (iterations 0–" << xmax
-    << "; dashed: x_{des})\" font \",15\"\n"
-    << "set lmargin 12\nset rmargin 4\n"
-    << "set xrange [0:" << xmax << "]\nset grid lc rgb \"#dddddd\"\n"
-    << "set format x \"\"\nunset xlabel\n"
-    << "set key outside horizontal center top samplen 2 spacing 1 font \",13\"\n"
-    << "set tmargin 3.5\nset bmargin 0.6\n";
-  const struct {
-    const char* column;
-    const char* label;
-  } panels[] = {{"x", "x"}, {"y", "y"}, {"u", "u"}};
-  for (int p = 0; p < 3; ++p) {
-    if (p == 1) s << "unset key\nset tmargin 0.6\n";
-    if (p == 2) s << "set format x \"%g\"\nset xlabel \"iteration\"\nset bmargin 3.5\n";
-    s << "set ylabel \"" << panels[p].label << "\"\n";
-    const std::string v = col(t, panels[p].column);
-    s << "plot ";
-    for (std::size_t i = 0; i < gains.size(); ++i) {
-      if (i) s << ", \\\n     ";
-      s << "datafile using 2:" << select(key, gains[i].text, v)
-        << " with linespoints pt 7 ps 0.6 lw 1.5 lc rgb \"" << colour(i)
-        << "\" title \"K = " << gains[i].text << "\"";
-    }
-    if (p == 0) {
-      for (std::size_t l = 0; l < levels.size(); ++l) {
-        s << ", \\\n     " << num(levels[l]) << " with lines dt 2 lw 1.5 lc rgb \"black\" "
-          << (l == 0 ? "title \"x_{des}\"" : "notitle");
-      }
-    }
-    s << "\n";
-  }
-  s << "unset multiplot\n";
-  return s.str();
-}
-
-// --------------------------------------------------------- fig7, fig8 -----
-
-std::string body_gain_sweep(const Table& t, std::string_view figure) {
-  const int key = t.column("sigma_d");
-  const auto sigmas = distinct_numbers(t, "sigma_d");
-  const std::string rmse = col(t, "rmse_mean"), se = col(t, "rmse_se");
-  const bool modelling = figure == "fig8";
-  // Failed trials, in all and for |K| <= 0.9 (the paper's failure rates).
-  long failed = 0, trials = 0, failed_inner = 0, trials_inner = 0;
-  for (std::size_t r = 0; r < t.rows.size(); ++r) {
-    const double n = number_cell(t, r, t.column("trials")).value;
-    const double f = number_cell(t, r, t.column("failures")).value;
-    const double gain = number_cell(t, r, t.column("gain")).value;
-    trials += static_cast<long>(n);
-    failed += static_cast<long>(f);
-    if (std::abs(gain) <= 0.9 + 1e-12) {
-      trials_inner += static_cast<long>(n);
-      failed_inner += static_cast<long>(f);
+// "10^{-5}" for an exact power of ten, else the round-trip text.
+std::string power_of_ten_label(double v) {
+  if (v > 0.0) {
+    const double e = std::round(std::log10(v));
+    const double p = std::pow(10.0, e);
+    if (std::abs(v - p) <= 1e-9 * p) {
+      return e == 0.0 ? "1" : fmt::format("10^{{{}}}", static_cast<int>(e));
     }
   }
-  std::ostringstream s;
-  s << "set logscale y\nset format y \"10^{%L}\"\n"
-    << "set grid lc rgb \"#dddddd\"\nset xrange [-1.05:1.05]\nset xtics 0.25\nset mxtics 5\n"
-    << "set xlabel \"K\"\nset ylabel \"mean RMSE of x − x_{des} (iterations 50–150)\"\n"
-    << "set key outside right top title \"" << (modelling ? "σ_{δW} = σ_d" : "noise level")
-    << "\"\n"
-    << "set title \"Control P_{U1} → P_{U2}"
-    << (modelling ? " with noise σ_d and modelling error σ_{δW} = σ_d" : " with noise σ_d")
-    << " (mean ± s.e.; dashed: σ_d)\\n"
-    << "{/*0.85 failed trials (excluded from the means): " << failed << " of " << trials
-    << " in all, " << failed_inner << " of " << trials_inner << " with |K| ≤ 0.9}\"\n"
-    << "set yrange [" << num(log_axis_floor(t, "rmse_mean", "rmse_se", sigmas)) << ":*]\n"
-    << "plot ";
-  for (std::size_t i = 0; i < sigmas.size(); ++i) {
-    if (i) s << ", \\\n     ";
-    s << mean_se_series(key, sigmas[i], rmse, se, i, series_title(t, key, sigmas[i], "rmse_mean"),
-                        true);
-  }
-  s << "\n";
-  return s.str();
+  return num(v);
 }
 
-// ----------------------------------------------------------- the script ---
-
-Canvas canvas_for(std::string_view figure, bool tall) {
-  if (figure == "fig2") return {1000, 760};
-  if (figure == "fig3") return tall ? Canvas{1000, 1100} : Canvas{1000, 680};
-  if (figure == "fig7" || figure == "fig8") return {1000, 680};
-  return {1000, 1050};  // fig4 - fig6: three stacked panels
+// The lower end of a log axis that shows every error bar's lower end (as
+// drawn: clamped to a tenth of the mean), every reference level, with a
+// margin so that a dashed level never sits on the border.
+double log_axis_floor(const std::vector<Summary>& values, const std::vector<double>& levels) {
+  double lo = std::numeric_limits<double>::infinity();
+  for (const auto& s : values) {
+    if (!std::isfinite(s.mean) || s.mean <= 0.0) continue;
+    const double se = std::isfinite(s.std_error) ? s.std_error : 0.0;
+    lo = std::min(lo, s.mean - se > 0.0 ? s.mean - se : s.mean / 10.0);
+  }
+  for (double level : levels) {
+    if (level > 0.0) lo = std::min(lo, level);
+  }
+  return std::isfinite(lo) ? lo / 2.5 : 1e-6;
 }
 
-std::string script_for(const FigureSpec& spec, const Table& table, const PlotOptions& options) {
-  const std::string name = spec.name;
-  std::string body;
-  bool tall = false;
-  if (name == "fig2") {
-    body = body_fig2(table);
-  } else if (name == "fig3") {
-    body = body_fig3(table);
-    tall = any_positive(table, "alpha_mean");
-  } else if (name == "fig7" || name == "fig8") {
-    body = body_gain_sweep(table, name);
-  } else {
-    body = body_control(table, name, options.max_iteration);
-  }
-  const Canvas c = canvas_for(name, tall);
+std::string script(std::string_view kind, std::string_view name, std::string_view description,
+                   int width, int height, std::map<std::string, std::string> body_values) {
+  const std::string body = fill_template(embedded_template(kind), body_values,
+                                         fmt::format("apps/paper/plots/{}.gp", kind));
+  return fill_template(embedded_template("frame"),
+                       {{"NAME", std::string(name)},
+                        {"DESCRIPTION", std::string(description)},
+                        {"VERSION", std::string(version())},
+                        {"TEMPLATE", std::string(kind)},
+                        {"WIDTH", std::to_string(width)},
+                        {"HEIGHT", std::to_string(height)},
+                        {"BODY", body}},
+                       "apps/paper/plots/frame.gp");
+}
 
-  std::ostringstream s;
-  s << "# " << name << ".gp: " << spec.title << "\n"
-    << "# (Kent, Barbosa & Gauthier, Chaos 2024). Written by ngrc " << version() << " from " << name
-    << ".csv.\n"
-    << "#\n"
-    << "# Regenerate both images by hand, from this folder:\n"
-    << "#     cd DIR && gnuplot " << name << ".gp\n"
-    << "# writes " << name << ".png and " << name << ".svg beside " << name << ".csv. To write\n"
-    << "# them under another base name:  gnuplot -e 'outbase=\"NAME\"' " << name << ".gp\n"
-    << "# The series below were listed from the CSV when the script was written; rows\n"
-    << "# are selected by the text of their key column.\n"
-    << "\n"
-    << "if (!exists(\"outbase\")) outbase = \"" << name << "\"\n"
-    << "datafile = \"" << name << ".csv\"\n"
-    << "set encoding utf8\n"
-    << "do for [fmt in \"png svg\"] {\n"
-    << "if (fmt eq \"png\") {\n"
-    << "  set terminal pngcairo size " << c.width << "," << c.height
-    << " enhanced font \"DejaVu Sans,13\" background rgb \"white\"\n"
-    << "} else {\n"
-    << "  set terminal svg size " << c.width << "," << c.height
-    << " dynamic enhanced font \"DejaVu Sans,13\" background rgb \"white\"\n"
-    << "}\n"
-    << "reset\n"
-    << "set datafile separator \",\"\n"
-    << "set output outbase . \".\" . fmt\n"
-    << body << "set output\n"
-    << "}\n";
-  return s.str();
+std::string plant_label(const PlantConfig& plant) {
+  return std::string(plant.make()->name());
+}
+
+void require(bool ok, std::string_view name, std::string_view what) {
+  if (!ok) throw InputError(fmt::format("{}: nothing to plot ({})", name, what));
 }
 
 // ----------------------------------------------------------- rendering ----
@@ -660,44 +208,286 @@ std::string trim(std::string text) {
 
 }  // namespace
 
-const std::vector<std::string>& figure_names() {
-  static const std::vector<std::string> names = [] {
-    std::vector<std::string> out;
-    for (const auto& spec : figure_specs()) out.emplace_back(spec.name);
-    return out;
-  }();
-  return names;
+std::string fill_template(std::string_view text, const std::map<std::string, std::string>& values,
+                          std::string_view source) {
+  auto key_char = [](char c) {
+    return (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_';
+  };
+  std::string out;
+  std::set<std::string> used;
+  std::size_t pos = 0;
+  while (pos < text.size()) {
+    const std::size_t at = text.find('@', pos);
+    if (at == std::string_view::npos) break;
+    std::size_t end = at + 1;
+    while (end < text.size() && key_char(text[end])) ++end;
+    if (end == at + 1 || end >= text.size() || text[end] != '@') {
+      out.append(text.substr(pos, at + 1 - pos));  // a lone '@'
+      pos = at + 1;
+      continue;
+    }
+    const std::string key(text.substr(at + 1, end - at - 1));
+    const auto it = values.find(key);
+    if (it == values.end()) {
+      throw std::logic_error(fmt::format("{}: no value for the placeholder @{}@", source, key));
+    }
+    out.append(text.substr(pos, at - pos));
+    out += it->second;
+    used.insert(key);
+    pos = end + 1;
+  }
+  out.append(text.substr(std::min(pos, text.size())));
+  for (const auto& [key, value] : values) {
+    if (used.count(key) == 0) {
+      throw std::logic_error(fmt::format("{}: no placeholder @{}@ for its value", source, key));
+    }
+  }
+  return out;
 }
 
-std::string figure_script(std::string_view figure, std::string_view csv_text,
-                          const PlotOptions& options) {
-  const FigureSpec& spec = find_spec(figure);
-  const Table table = parse_table(csv_text, std::string(spec.name) + ".csv", spec.schema);
-  return script_for(spec, table, options);
+std::string gnuplot_string(std::string_view text) {
+  std::string out = "\"";
+  for (char c : text) {
+    switch (c) {
+      case '"': out += "\\\""; break;
+      case '\\': out += "\\\\\\\\"; break;
+      case '\n':
+      case '\r': out += ' '; break;
+      case '^':
+      case '_':
+      case '@':
+      case '&':
+      case '~':
+      case '{':
+      case '}':
+        out += "\\\\";
+        out += c;
+        break;
+      default: out += c;
+    }
+  }
+  return out + "\"";
+}
+
+std::string figure_script(std::string_view name, const ExperimentConfig& config,
+                          const AttractorResult& r) {
+  const auto& c = std::get<AttractorConfig>(config);
+  require(r.ok() && r.attractor.rows() > 0 && r.attractor.cols() >= 2, name,
+          "no attractor points in two dimensions");
+  const auto plant = c.plant.make();
+  const auto names = plant->state_names();
+  double xmin = std::numeric_limits<double>::infinity(), xmax = -xmin, ymin = xmin, ymax = -xmin;
+  auto extend = [&](double x, double y) {
+    xmin = std::min(xmin, x), xmax = std::max(xmax, x);
+    ymin = std::min(ymin, y), ymax = std::max(ymax, y);
+  };
+  for (Eigen::Index i = 0; i < r.attractor.rows(); ++i)
+    extend(r.attractor(i, 0), r.attractor(i, 1));
+  for (const auto& p : r.fixed_points) extend(p.points(0, 0), p.points(0, 1));
+  if (!r.period_orbits.empty()) {
+    const auto& p = r.period_orbits.front().points;
+    for (Eigen::Index k = 0; k < p.rows(); ++k) extend(p(k, 0), p(k, 1));
+  }
+  for (const auto& v : r.region) extend(v.x, v.y);
+  const double mx = 0.06 * (xmax - xmin), my = 0.08 * (ymax - ymin);
+  const std::string orbit = AttractorSets::orbit(c.period);
+  return script(
+      "attractor", name,
+      fmt::format("the attractor of {} with its fixed points, the period-{} orbit and the "
+                  "sampling region",
+                  plant->name(), c.period),
+      1000, 760,
+      {{"X_LABEL", gnuplot_string(names[0])},
+       {"Y_LABEL", gnuplot_string(names[1])},
+       {"X_MIN", num(xmin - mx)},
+       {"X_MAX", num(xmax + mx)},
+       {"Y_MIN", num(ymin - my)},
+       {"Y_MAX", num(ymax + my)},
+       {"HAS_REGION", r.region.empty() ? "0" : "1"},
+       {"REGION_SET", AttractorSets::region},
+       {"REGION_TITLE", markup("trapping region")},
+       {"HAS_ATTRACTOR", "1"},
+       {"ATTRACTOR_SET", AttractorSets::attractor},
+       {"ATTRACTOR_TITLE", markup(fmt::format("attractor ({} points)", r.attractor.rows()))},
+       {"HAS_FIXED", r.fixed_points.empty() ? "0" : "1"},
+       {"FIXED_SET", AttractorSets::fixed_point},
+       {"FIXED_TITLE",
+        markup(r.fixed_points.size() == 1
+                   ? std::string("fixed point P_{U1}")
+                   : fmt::format("fixed points P_{{U1}} … P_{{U{}}}", r.fixed_points.size()))},
+       {"HAS_ORBIT", r.period_orbits.empty() ? "0" : "1"},
+       {"ORBIT_SET", orbit},
+       {"ORBIT_TITLE", markup(fmt::format("period-{} orbit P_1 … P_{}", c.period, c.period))}});
+}
+
+std::string figure_script(std::string_view name, const ExperimentConfig& config,
+                          const PredictionSweepResult& r) {
+  const auto& c = std::get<PredictionSweepConfig>(config);
+  require(r.ok() && !r.points.empty(), name, "no grid points");
+  std::vector<std::string> keys, values, rmse_titles, alpha_titles;
+  std::vector<Summary> rmse, alpha;
+  std::vector<double> sigmas;
+  bool any_alpha = false;
+  for (double s : c.sigmas) {
+    bool any_rmse = false, any_level_alpha = false;
+    for (const auto& p : r.points) {
+      if (p.sigma != s) continue;
+      rmse.push_back(p.rmse);
+      alpha.push_back(p.alpha);
+      any_rmse = any_rmse || (std::isfinite(p.rmse.mean) && p.rmse.mean > 0.0);
+      any_level_alpha = any_level_alpha || (std::isfinite(p.alpha.mean) && p.alpha.mean > 0.0);
+    }
+    any_alpha = any_alpha || any_level_alpha;
+    sigmas.push_back(s);
+    keys.push_back(markup(num(s)));
+    values.push_back(num(s));
+    // A series none of whose points can be drawn says so in the legend.
+    const std::string label = "σ_d = " + power_of_ten_label(s);
+    rmse_titles.push_back(markup(label + (any_rmse ? "" : " (no data)")));
+    alpha_titles.push_back(markup(label + (any_level_alpha ? "" : " (no data)")));
+  }
+  const int tic = std::max(1, (c.m_train_max - c.m_train_min) / 9);
+  return script("prediction_sweep", name,
+                fmt::format("one-step prediction RMSE against M_train for each noise level "
+                            "sigma_d ({})",
+                            plant_label(c.plant)),
+                1000, any_alpha ? 1100 : 680,
+                {{"SERIES", std::to_string(keys.size())},
+                 {"SIGMA_KEYS", string_list(keys)},
+                 {"SIGMA_VALUES", string_list(values)},
+                 {"RMSE_TITLES", string_list(rmse_titles)},
+                 {"ALPHA_TITLES", string_list(alpha_titles)},
+                 {"ALPHA_PANEL", any_alpha ? "1" : "0"},
+                 {"M_MIN", std::to_string(c.m_train_min)},
+                 {"M_MAX", std::to_string(c.m_train_max)},
+                 {"M_TICS", fmt::format("{},{},{}", c.m_train_min, tic, c.m_train_max)},
+                 {"M_TEST", std::to_string(c.training.test_points)},
+                 {"RMSE_FLOOR", num(log_axis_floor(rmse, sigmas))},
+                 {"ALPHA_FLOOR", num(log_axis_floor(alpha, {}))}});
+}
+
+std::string figure_script(std::string_view name, const ExperimentConfig& config,
+                          const ControlTaskResult& r) {
+  const auto& c = std::get<ControlTaskConfig>(config);
+  require(r.ok() && !r.runs.empty(), name, "no controlled runs");
+  const auto plant = c.plant.make();
+  const FeatureSpec spec = resolve_features(c.features, *plant);
+  const auto names = plant->state_names();
+  std::vector<std::string> keys, titles;
+  int last = 0;
+  for (std::size_t j = 0; j < r.runs.size(); ++j) {
+    keys.push_back(markup(num(r.gains[j])));
+    titles.push_back(markup("K = " + num(r.gains[j])));
+    last = std::max(last, static_cast<int>(r.runs[j].states.rows()) - 1);
+  }
+  // Panels: every state component, then every control (CSV columns 3, 4, ...).
+  const auto columns = trajectory_columns(*plant, spec, /*with_gain=*/true);
+  std::vector<std::string> panel_columns, panel_labels;
+  const int panels = plant->state_dim() + plant->control_dim();
+  for (int k = 0; k < panels; ++k) {
+    panel_columns.push_back(std::to_string(3 + k));
+    panel_labels.push_back(gnuplot_string(columns[static_cast<std::size_t>(2 + k)]));
+  }
+  // The distinct desired values of the first output (to 1e-9 relative), sorted.
+  std::vector<double> levels;
+  for (const auto& run : r.runs) {
+    for (Eigen::Index i = 0; i < run.desired.rows(); ++i) {
+      const double v = run.desired(i, 0);
+      if (!std::isfinite(v)) continue;
+      const bool close = std::any_of(levels.begin(), levels.end(), [&](double u) {
+        return std::abs(u - v) <= 1e-9 * std::max(1.0, std::abs(u));
+      });
+      if (!close) levels.push_back(v);
+    }
+  }
+  std::sort(levels.begin(), levels.end());
+  require(!levels.empty(), name, "no finite desired values");
+  std::vector<std::string> level_text;
+  for (double v : levels) level_text.push_back(num(v));
+  const std::string output = names[static_cast<std::size_t>(spec.outputs.front())];
+  return script(
+      "control_task", name,
+      fmt::format("control of {} from {} to {}, states and control against the iteration "
+                  "for each gain K",
+                  plant->name(), c.start, c.target),
+      1000, 350 + 233 * panels,
+      {{"SERIES", std::to_string(keys.size())},
+       {"GAIN_KEYS", string_list(keys)},
+       {"GAIN_TITLES", string_list(titles)},
+       {"PANELS", std::to_string(panels)},
+       {"PANEL_COLUMNS", string_list(panel_columns)},
+       {"PANEL_LABELS", string_list(panel_labels)},
+       {"LEVELS", std::to_string(levels.size())},
+       {"DESIRED_LEVELS", string_list(level_text)},
+       {"LAST_ITERATION", std::to_string(last)},
+       {"TASK_TITLE", gnuplot_string(fmt::format("control from {} to {}", c.start, c.target))},
+       {"DESIRED_TITLE", markup(output + "_{des}")}});
+}
+
+std::string figure_script(std::string_view name, const ExperimentConfig& config,
+                          const NoiseSweepResult& r) {
+  const auto& c = std::get<NoiseSweepConfig>(config);
+  require(r.ok() && !r.levels.empty() && !r.gains.empty(), name, "no noise levels or gains");
+  const auto plant = c.plant.make();
+  const FeatureSpec spec = resolve_features(c.features, *plant);
+  const std::string output = plant->state_names()[static_cast<std::size_t>(spec.outputs.front())];
+  std::vector<std::string> keys, values, titles;
+  std::vector<Summary> all;
+  std::vector<double> sigmas;
+  long long failed = 0, runs = 0, failed_in_band = 0, runs_in_band = 0;
+  for (const auto& level : r.levels) {
+    bool any = false;
+    for (const auto& s : level.rmse) {
+      all.push_back(s);
+      any = any || (std::isfinite(s.mean) && s.mean > 0.0);
+      runs += s.trials;
+    }
+    failed += level.failures_total;
+    failed_in_band += level.failures_in_band;
+    runs_in_band += level.runs_in_band;
+    sigmas.push_back(level.sigma);
+    keys.push_back(markup(num(level.sigma)));
+    values.push_back(num(level.sigma));
+    titles.push_back(
+        markup("σ_d = " + power_of_ten_label(level.sigma) + (any ? "" : " (no data)")));
+  }
+  const bool modelling = c.model_error > 0.0;
+  const std::string dw = c.model_error == 1.0 ? "σ_d" : fmt::format("{} σ_d", num(c.model_error));
+  const std::string title =
+      fmt::format("Control {} → {}: noise σ_d{} (mean ± s.e.; dashed: σ_d)",
+                  gnuplot_string(c.start).substr(1, gnuplot_string(c.start).size() - 2),
+                  gnuplot_string(c.target).substr(1, gnuplot_string(c.target).size() - 2),
+                  modelling ? ", modelling error σ_{δW} = " + dw : "");
+  return script("noise_sweep", name,
+                fmt::format("mean RMSE of {} - {}_des against K for each noise level sigma_d{}",
+                            output, output, modelling ? " with modelling error" : ""),
+                1000, 680,
+                {{"SERIES", std::to_string(keys.size())},
+                 {"SIGMA_KEYS", string_list(keys)},
+                 {"SIGMA_VALUES", string_list(values)},
+                 {"SIGMA_TITLES", string_list(titles)},
+                 {"K_MIN", num(r.gains.front())},
+                 {"K_MAX", num(r.gains.back())},
+                 {"OUTPUT", output},
+                 {"RMSE_BEGIN", std::to_string(c.metrics.rmse_begin)},
+                 {"RMSE_END", std::to_string(c.metrics.rmse_end)},
+                 {"KEY_TITLE", markup(modelling ? "σ_{δW} = " + dw : "noise level")},
+                 {"TITLE", "\"" + title + "\""},
+                 {"FAILED", std::to_string(failed)},
+                 {"RUNS", std::to_string(runs)},
+                 {"FAILED_IN_BAND", std::to_string(failed_in_band)},
+                 {"RUNS_IN_BAND", std::to_string(runs_in_band)},
+                 {"BAND", num(c.metrics.failure_band)},
+                 {"RMSE_FLOOR", num(log_axis_floor(all, sigmas))}});
 }
 
 bool gnuplot_available(const std::string& program) {
   return !find_executable(program).empty();
 }
 
-bool gnuplot_available() {
-  return gnuplot_available(std::string("gnuplot"));
-}
-
-PlotOutcome write_figure(const fs::path& dir, std::string_view figure) {
-  return write_figure(dir, figure, PlotOptions{});
-}
-
-PlotOutcome write_figure(const fs::path& dir, std::string_view figure, const PlotOptions& options) {
-  const FigureSpec& spec = find_spec(figure);
-  if (options.max_iteration < 1) {
-    throw InputError("plot option max_iteration must be at least 1, got " +
-                     std::to_string(options.max_iteration));
-  }
-  const std::string name = spec.name;
-  const fs::path csv = dir / (name + ".csv");
-  const Table table = parse_table(read_file(csv), csv.string(), spec.schema);
-  const std::string script = script_for(spec, table, options);
+PlotOutcome write_figure(const fs::path& dir, std::string_view figure, std::string_view script,
+                         const PlotOptions& options) {
+  const std::string name(figure);
   write_file_atomically(dir / (name + ".gp"), [&](std::ostream& out) { out << script; });
 
   PlotOutcome outcome;

@@ -1,37 +1,38 @@
-// Figures of the paper as gnuplot scripts beside the CSV data the experiments
-// write (Kent, Barbosa & Gauthier, Chaos 2024, Figs. 2-8).
+// The figures as gnuplot scripts beside the CSV data (figure_data.hpp).
 //
-// For a figure name such as "fig3", write_figure reads DIR/fig3.csv to find
-// the series it holds (the noise levels sigma_d, the gains K), writes
-// DIR/fig3.gp, a self-contained gnuplot script that refers to the CSV by its
-// plain file name, and, when a gnuplot executable is on PATH, runs it with DIR
-// as the working directory to render DIR/fig3.png and DIR/fig3.svg. The folder
-// stays relocatable: `cd DIR && gnuplot fig3.gp` regenerates both images.
+// Each script is a template kept in the repository, one per experiment kind
+// (apps/paper/plots/<kind>.gp inside plots/frame.gp), embedded at build time.
+// Its placeholders @NAME@ are filled only with values from the experiment's
+// configuration (the RMSE window, M_test, the band of the failure rate) and
+// from the result structs the run already holds (the series: the sigma_d
+// levels or the gains, the counts of failed runs, the axis ranges); nothing is
+// read back from the CSV. The script selects the rows of a series by the CSV
+// text of its key cell, which is format_double of the same value, so the two
+// always agree.
 //
-// CSV schemas (header row, comma-separated):
-//   fig2:       set,index,x,y
-//   fig3:       sigma_d,m_train,trials,rmse_mean,rmse_se,alpha_mean,alpha_se
-//   fig4-fig6:  gain,iteration,x,y,u,x_des,relative_error
-//   fig7, fig8: sigma_d,gain,trials,failures,rmse_mean,rmse_se
+// A written DIR/<name>.gp reads DIR/<name>.csv by its plain file name and
+// renders <name>.png and <name>.svg, so the folder stays relocatable:
+// `cd DIR && gnuplot <name>.gp`. write_figure runs it when gnuplot is found.
 #pragma once
 
 #include <filesystem>
+#include <map>
 #include <string>
 #include <string_view>
-#include <vector>
+
+#include "ngrc/experiments/experiments.hpp"
 
 namespace ngrc {
 
 /// What write_figure did: `rendered` is true when both PNG and SVG were made;
 /// otherwise `warning` says why not (no gnuplot on PATH, gnuplot failed).
 struct PlotOutcome {
-  bool rendered = false;  ///< PNG and SVG were written.
+  bool rendered = false;
   /// If not rendered, the reason; if rendered, whatever gnuplot printed
   /// (usually empty).
   std::string warning;
 };
 
-/// Options for write_figure beyond the directory and figure name.
 struct PlotOptions {
   /// Render PNG/SVG when gnuplot is found; false writes only the script (and
   /// no warning).
@@ -39,34 +40,38 @@ struct PlotOptions {
   /// The gnuplot executable: a bare name is looked up on PATH, a name with a
   /// '/' is used as is.
   std::string gnuplot = "gnuplot";
-  /// Last iteration shown in the time-series figures fig4-fig6 (the paper
-  /// shows the early transient).
-  int max_iteration = 50;
 };
 
-/// The figure names write_figure accepts: fig2 ... fig8.
-[[nodiscard]] const std::vector<std::string>& figure_names();
+/// The gnuplot script of one experiment's figure, for the CSV `name`.csv.
+/// Throws InputError for a result with nothing to plot.
+[[nodiscard]] std::string figure_script(std::string_view name, const ExperimentConfig& config,
+                                        const AttractorResult& result);
+[[nodiscard]] std::string figure_script(std::string_view name, const ExperimentConfig& config,
+                                        const PredictionSweepResult& result);
+[[nodiscard]] std::string figure_script(std::string_view name, const ExperimentConfig& config,
+                                        const ControlTaskResult& result);
+[[nodiscard]] std::string figure_script(std::string_view name, const ExperimentConfig& config,
+                                        const NoiseSweepResult& result);
 
-/// Writes DIR/<figure>.gp, a gnuplot script reading DIR/<figure>.csv, and, if
-/// gnuplot is on PATH, renders DIR/<figure>.png and DIR/<figure>.svg. `figure`
-/// is one of fig2..fig8. Never throws for a missing gnuplot or a failed render
-/// (warning says so); throws ngrc::InputError for an unknown figure name, and
-/// for a CSV that is missing or does not match the figure's schema.
-PlotOutcome write_figure(const std::filesystem::path& dir, std::string_view figure);
+/// Writes DIR/<name>.gp and, if options.render and gnuplot is found, renders
+/// DIR/<name>.png and DIR/<name>.svg. Never throws for a missing gnuplot or a
+/// failed render (the outcome's warning says so).
+PlotOutcome write_figure(const std::filesystem::path& dir, std::string_view name,
+                         std::string_view script, const PlotOptions& options = {});
 
-/// As above, with options.
-PlotOutcome write_figure(const std::filesystem::path& dir, std::string_view figure,
-                         const PlotOptions& options);
+/// Replaces every @KEY@ of `text` (KEY: capitals, digits and '_') by
+/// values[KEY]. Throws std::logic_error naming `source` for a placeholder
+/// without a value and for a value that no placeholder uses.
+[[nodiscard]] std::string fill_template(std::string_view text,
+                                        const std::map<std::string, std::string>& values,
+                                        std::string_view source);
 
-/// The gnuplot script for `figure` given the text of its CSV (no files are
-/// touched). Throws InputError as write_figure does.
-[[nodiscard]] std::string figure_script(std::string_view figure, std::string_view csv_text,
-                                        const PlotOptions& options = {});
-
-/// True if a gnuplot executable is found on PATH.
-[[nodiscard]] bool gnuplot_available();
+/// A gnuplot double-quoted string literal showing `text` as is (quotes,
+/// backslashes and the enhanced-text characters ^ _ @ & ~ { } escaped, line
+/// breaks as spaces).
+[[nodiscard]] std::string gnuplot_string(std::string_view text);
 
 /// True if `program` (a bare name looked up on PATH, or a path) is executable.
-[[nodiscard]] bool gnuplot_available(const std::string& program);
+[[nodiscard]] bool gnuplot_available(const std::string& program = "gnuplot");
 
 }  // namespace ngrc

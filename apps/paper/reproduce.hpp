@@ -1,6 +1,7 @@
-// Reproducing the paper: run experiments (experiments.hpp), write one tidy
-// CSV per figure plus its gnuplot script and PNG/SVG (plot.hpp), and a
-// side-by-side report of every claim.
+// Reproducing the paper: run the paper's experiments (paper.hpp: the
+// embedded figures/*.toml), write one tidy CSV per experiment
+// (figure_data.hpp) plus its gnuplot script and PNG/SVG (plot.hpp), and a
+// side-by-side report of every claim (report.hpp).
 //
 // Output folder DIR:
 //   <fig>.csv, <fig>.gp, <fig>.png, <fig>.svg   per figure (schemas in plot.hpp)
@@ -10,12 +11,16 @@
 //   run.json      version, git hash, resolved configurations, seed, threads,
 //                 wall time per experiment (compute and plotting), command line
 //
-// Re-run policy: everything is written into a fresh temporary sibling folder
-// (DIR.tmp-<random>); only when all of it is written is the old DIR (if any)
-// renamed to DIR.old-<random>, the new folder renamed to DIR, and the old one
-// deleted. An interrupted or failed run removes its temporary folder and
-// leaves DIR exactly as it was. (A crash between the two renames leaves the
-// complete old results in DIR.old-<random>.)
+// Re-run policy (output_folder.hpp): everything is written into a fresh
+// temporary sibling made with mkdtemp (DIR.tmp-XXXXXX, with the marker file
+// .ngrc-output); only when all of it is written does it replace DIR. DIR is
+// replaced only if it is empty or carries the marker (a folder this tool
+// wrote); anything else is refused. An interrupted or failed run removes its
+// temporary folder and leaves DIR exactly as it was.
+//
+// An experiment that produces nothing (a model that cannot be trained, no
+// result at any grid point) is a failure: reproduce throws ExperimentFailed
+// naming the experiment and the cause, and writes nothing.
 //
 // CSVs, report.json and report.md depend only on the configurations and the
 // seed, not on the thread count; run.json records timings and threads.
@@ -26,18 +31,28 @@
 #include <filesystem>
 #include <functional>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include "ngrc/experiments/experiments.hpp"
 #include "ngrc/experiments/monte_carlo.hpp"
+#include "paper/paper.hpp"
 
 namespace ngrc {
 
+/// An experiment of the reproduction produced nothing to report; the message
+/// names it and the cause ("experiment 'fig4' failed: ..."). Callers exit
+/// non-zero.
+class ExperimentFailed : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 /// One number of the paper next to ours.
 struct Claim {
-  std::string id;      ///< e.g. "fig7.min_rmse.1e-03"
+  std::string id;      ///< e.g. "fig7.min_rmse.1e-03" (report.hpp lists the ids)
   double paper = 0.0;  ///< NaN when the paper has no value for it
   double measured = 0.0;
   std::optional<double> std_error;  ///< s.e. of `measured` where it is a mean
@@ -45,11 +60,12 @@ struct Claim {
 
 struct ReproduceOptions {
   std::filesystem::path out = "results";  ///< DIR
-  /// The experiments to run. Empty: the paper's defaults for `only` (or for
-  /// all of fig2 ... fig8).
+  /// The experiments to run. Empty: the paper's configurations (paper_config)
+  /// for `only` (or for all of paper_figures()), with their alternative
+  /// readings.
   std::vector<ExperimentConfig> experiments;
   std::vector<std::string> only;      ///< figure names; empty: all
-  std::optional<int> trials;          ///< overrides trials of fig3, fig7, fig8
+  std::optional<int> trials;          ///< overrides trials of every sweep
   std::optional<std::uint64_t> seed;  ///< overrides every config's seed
   int threads = 0;                    ///< 0: all hardware threads
   bool alternatives = true;           ///< also run the alternative readings (defaults only)
@@ -80,12 +96,10 @@ struct ReproduceResult {
 };
 
 /// Runs the experiments and writes DIR (see above). Throws InputError for bad
-/// options or an output folder that cannot be written; a cancelled run
-/// returns outcome cancelled and leaves no output behind.
+/// options or an output folder that cannot be written or must not be
+/// replaced, ExperimentFailed for an experiment that produced nothing; a
+/// cancelled run returns outcome cancelled and leaves no output behind.
 [[nodiscard]] ReproduceResult reproduce(const ReproduceOptions& options);
-
-/// The paper's value for a claim id (NaN if the paper has none).
-[[nodiscard]] double paper_value(std::string_view claim_id);
 
 /// "1e-05" style text of a noise level, as used in claim ids.
 [[nodiscard]] std::string sigma_label(double sigma);

@@ -1,18 +1,26 @@
 #include "paper/reproduce.hpp"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
+
 #include <atomic>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
 #include "ngrc/core/error.hpp"
 #include "ngrc/core/io.hpp"
+#include "ngrc/core/output_folder.hpp"
+#include "paper/paper.hpp"
+#include "test_helpers.hpp"
 
 namespace {
 namespace fs = std::filesystem;
 
-fs::path fresh_dir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("ngrc_reproduce_test_" + name);
+// A fresh folder per process and test, so parallel suites never collide.
+fs::path fresh_dir() {
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  const fs::path dir = fs::path(::testing::TempDir()) /
+                       ("ngrc_reproduce_test_" + std::to_string(::getpid()) + "_" + info->name());
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
@@ -23,13 +31,13 @@ ngrc::ReproduceOptions small(const fs::path& out, int threads) {
   o.out = out;
   o.threads = threads;
   o.render = false;
-  auto fig3 = ngrc::Fig3Config{};
+  auto fig3 = std::get<ngrc::PredictionSweepConfig>(ngrc::paper_config("fig3"));
   fig3.trials = 4;
   fig3.m_train_min = 8;
   fig3.m_train_max = 11;
   o.experiments.push_back(fig3);
-  o.experiments.push_back(ngrc::control_task_defaults("fig4"));
-  auto fig8 = ngrc::noise_sweep_defaults("fig8");
+  o.experiments.push_back(ngrc::paper_config("fig4"));
+  auto fig8 = std::get<ngrc::NoiseSweepConfig>(ngrc::paper_config("fig8"));
   fig8.trials = 6;
   fig8.k_step = 0.5;
   o.experiments.push_back(fig8);
@@ -40,8 +48,12 @@ std::size_t count_entries(const fs::path& dir) {
   return static_cast<std::size_t>(std::distance(fs::directory_iterator(dir), {}));
 }
 
+bool contains(const std::string& text, const std::string& needle) {
+  return text.find(needle) != std::string::npos;
+}
+
 TEST(Reproduce, ByteIdenticalForOneAndTwoThreads) {
-  const fs::path root = fresh_dir("threads");
+  const fs::path root = fresh_dir();
   const auto a = ngrc::reproduce(small(root / "one", 1));
   const auto b = ngrc::reproduce(small(root / "two", 2));
   ASSERT_EQ(a.outcome, ngrc::RunOutcome::completed);
@@ -64,11 +76,14 @@ TEST(Reproduce, ByteIdenticalForOneAndTwoThreads) {
   EXPECT_EQ(run["threads"], 2);
   EXPECT_EQ(run["experiments"].size(), 3U);
   EXPECT_EQ(run["experiments"][2]["config"]["trials"], 6);
+  EXPECT_TRUE(run.contains("git_hash"));
+  EXPECT_TRUE(run.contains("command_line"));
   EXPECT_TRUE(fs::exists(root / "one" / "fig4.gp"));
+  EXPECT_TRUE(ngrc::has_output_marker(root / "one"));
 }
 
 TEST(Reproduce, InterruptLeavesNoOutputBehind) {
-  const fs::path root = fresh_dir("cancel");
+  const fs::path root = fresh_dir();
   std::atomic<bool> cancel{false};
   auto options = small(root / "results", 1);
   options.cancel = &cancel;
@@ -82,7 +97,7 @@ TEST(Reproduce, InterruptLeavesNoOutputBehind) {
 }
 
 TEST(Reproduce, InterruptKeepsOldResultsAndRerunReplacesThem) {
-  const fs::path root = fresh_dir("rerun");
+  const fs::path root = fresh_dir();
   auto options = small(root / "results", 2);
   ASSERT_EQ(ngrc::reproduce(options).outcome, ngrc::RunOutcome::completed);
   const std::string before = ngrc::read_file(root / "results" / "report.json");
@@ -92,17 +107,74 @@ TEST(Reproduce, InterruptKeepsOldResultsAndRerunReplacesThem) {
   interrupted.progress = [&](std::string_view, std::size_t, std::size_t) { cancel = true; };
   EXPECT_EQ(ngrc::reproduce(interrupted).outcome, ngrc::RunOutcome::cancelled);
   EXPECT_EQ(ngrc::read_file(root / "results" / "report.json"), before);
+  EXPECT_EQ(count_entries(root), 1U);  // no results.tmp-* left behind
   ASSERT_EQ(ngrc::reproduce(options).outcome, ngrc::RunOutcome::completed);
   EXPECT_EQ(ngrc::read_file(root / "results" / "report.json"), before);
   EXPECT_EQ(count_entries(root), 1U);  // no .old or .tmp siblings left
 }
 
 TEST(Reproduce, RefusesToReplaceAForeignFolder) {
-  const fs::path root = fresh_dir("foreign");
+  const fs::path root = fresh_dir();
   fs::create_directories(root / "home");
   ngrc::write_file_atomically(root / "home" / "thesis.tex", [](std::ostream& os) { os << "x"; });
   EXPECT_THROW((void)ngrc::reproduce(small(root / "home", 1)), ngrc::InputError);
   EXPECT_TRUE(fs::exists(root / "home" / "thesis.tex"));
+}
+
+// Regression: a folder that merely contained a file named run.json used to
+// be taken for a results folder and replaced.
+TEST(Reproduce, RefusesAFolderWithRunJsonButNoMarker) {
+  const fs::path root = fresh_dir();
+  fs::create_directories(root / "work");
+  ngrc::write_file_atomically(root / "work" / "run.json", [](std::ostream& os) { os << "{}"; });
+  ngrc::write_file_atomically(root / "work" / "notes.txt", [](std::ostream& os) { os << "mine"; });
+  expect_input_error([&] { (void)ngrc::reproduce(small(root / "work", 1)); }, "refusing");
+  EXPECT_EQ(ngrc::read_file(root / "work" / "notes.txt"), "mine");
+  EXPECT_EQ(ngrc::read_file(root / "work" / "run.json"), "{}");
+  EXPECT_EQ(count_entries(root), 1U);
+}
+
+// Regression: a control task whose model cannot be trained exited 0 with an
+// empty CSV and no claims.
+TEST(Reproduce, AnExperimentThatProducesNothingIsAnError) {
+  const fs::path root = fresh_dir();
+  ngrc::ReproduceOptions o;
+  o.out = root / "results";
+  o.render = false;
+  auto fig4 = std::get<ngrc::ControlTaskConfig>(ngrc::paper_config("fig4"));
+  fig4.training.data.train_points = 1;  // 1 sample for 7 weights, alpha = 0: no model
+  o.experiments.push_back(fig4);
+  try {
+    (void)ngrc::reproduce(o);
+    ADD_FAILURE() << "expected ExperimentFailed";
+  } catch (const ngrc::ExperimentFailed& e) {
+    EXPECT_TRUE(contains(e.what(), "experiment 'fig4' failed")) << e.what();
+  }
+  EXPECT_EQ(count_entries(root), 0U);
+}
+
+// The report states what the run computed: the task's own M_train, and
+// failure counts summed from the results (no fixed conclusions).
+TEST(Reproduce, ReportStatesOnlyWhatWasComputed) {
+  const fs::path root = fresh_dir();
+  auto options = small(root / "results", 1);
+  std::get<ngrc::ControlTaskConfig>(options.experiments[1]).training.data.train_points = 12;
+  const auto r = ngrc::reproduce(options);
+  const std::string md = ngrc::read_file(root / "results" / "report.md");
+  EXPECT_TRUE(contains(md, "M_train = 12, sigma_u = 0.1")) << md;
+  EXPECT_FALSE(contains(md, "No run can fail"));
+  EXPECT_FALSE(contains(md, "trapping quadrilateral"));  // fig3 here discards on divergence
+  EXPECT_TRUE(contains(md, "`escape = \"diverge\"`"));
+  const auto report = nlohmann::json::parse(ngrc::read_file(root / "results" / "report.json"));
+  int failed = 0;
+  for (const auto& c : report["claims"]) {
+    const std::string id = c["id"];
+    if (id.rfind("fig8.failure_rate.", 0) == 0) failed += 1;
+  }
+  EXPECT_EQ(failed, 5);
+  EXPECT_TRUE(contains(md, "Default reading: ")) << md;
+  EXPECT_TRUE(contains(md, "runs with |K| <= 0.9 failed")) << md;
+  EXPECT_FALSE(r.claims.empty());
 }
 
 TEST(Reproduce, RejectsUnknownFigureAndBadTrials) {
@@ -114,11 +186,9 @@ TEST(Reproduce, RejectsUnknownFigureAndBadTrials) {
   EXPECT_THROW((void)ngrc::reproduce(o), ngrc::InputError);
 }
 
-TEST(Reproduce, PaperValuesAndLabels) {
+TEST(Reproduce, SigmaLabels) {
   EXPECT_EQ(ngrc::sigma_label(1e-5), "1e-05");
   EXPECT_EQ(ngrc::sigma_label(0.1), "1e-01");
-  EXPECT_DOUBLE_EQ(ngrc::paper_value("fig8.failure_rate.1e-01"), 0.111);
-  EXPECT_TRUE(std::isnan(ngrc::paper_value("nope")));
 }
 
 }  // namespace
