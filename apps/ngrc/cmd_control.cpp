@@ -1,6 +1,7 @@
 // ngrc control: train (or load) a model and run one closed-loop task with the
 // control law of Eq. 8 (controller.hpp, closed_loop.hpp).
 #include <fmt/format.h>
+
 #include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -10,10 +11,14 @@
 #include "cli.hpp"
 #include "common_options.hpp"
 #include "ngrc/core/closed_loop.hpp"
+#include "ngrc/core/closed_loop_io.hpp"
 #include "ngrc/core/controller.hpp"
-#include "ngrc/core/io.hpp"
-#include "ngrc/core/random.hpp"
+#include "ngrc/core/csv.hpp"
 #include "ngrc/core/desired_trajectory.hpp"
+#include "ngrc/core/io.hpp"
+#include "ngrc/core/output_folder.hpp"
+#include "ngrc/core/random.hpp"
+#include "ngrc/experiments/target_syntax.hpp"
 
 namespace ngrc::cli {
 
@@ -33,12 +38,10 @@ struct ControlFlags {
   std::string x0;
   std::string start = "fixed:1";
   std::string gain;
-  std::string steps = "150";
-  std::string noise;
-  std::string model_error = "0";
+  ClosedLoopOptions loop;  ///< steps, divergence_bound, history (noise: below)
+  std::vector<double> noise;
+  double model_error = 0.0;
   bool model_error_keep_wu = false;
-  std::string history = "hold";
-  std::string divergence_bound = "1e3";
   std::string out;
   bool json = false;
   CLI::Option* x0_option = nullptr;
@@ -54,48 +57,15 @@ nlohmann::json matrix_json(const Eigen::MatrixXd& m) {
   return rows;
 }
 
-nlohmann::json optional_json(const std::optional<double>& v) {
-  return v ? nlohmann::json(*v) : nlohmann::json(nullptr);
-}
-
-std::string trajectory_csv(const Plant& plant, const Model& model, const ClosedLoopResult& result) {
-  const auto state_names = plant.state_names();
-  const FeatureSpec& spec = model.spec();
-  std::vector<std::string> header{"iteration"};
-  header.insert(header.end(), state_names.begin(), state_names.end());
-  // The control columns carry the feature names of u (u, or u1, u2, ...).
-  const auto& features = model.feature_names();
-  for (int k = 0; k < spec.control_dim; ++k)
-    header.push_back(features[static_cast<std::size_t>(k)]);
-  for (int q : spec.outputs) header.push_back(state_names[static_cast<std::size_t>(q)] + "_des");
-  header.emplace_back("relative_error");
-  std::string text = fmt::format("{}\n", fmt::join(header, ","));
-  const Eigen::Index rows = result.states.rows();
-  for (Eigen::Index i = 0; i < rows; ++i) {
-    std::vector<std::string> cells{std::to_string(i)};
-    for (Eigen::Index k = 0; k < result.states.cols(); ++k)
-      cells.push_back(format_double(result.states(i, k)));
-    for (int k = 0; k < spec.control_dim; ++k) {
-      // u_i exists for i < last: the last row has no control applied after it.
-      cells.push_back(i < result.controls.rows() ? format_double(result.controls(i, k)) : "");
-    }
-    for (Eigen::Index q = 0; q < result.desired.cols(); ++q)
-      cells.push_back(format_double(result.desired(i, q)));
-    cells.push_back(format_double(result.relative_error[static_cast<std::size_t>(i)]));
-    text += fmt::format("{}\n", fmt::join(cells, ","));
-  }
-  return text;
-}
-
 int run_control(const ControlFlags& flags, Context& ctx) {
   // --- The plant and the features: from the model file, or from the flags.
-  const std::uint64_t seed = flags.train.resolve_seed();
+  const std::uint64_t seed = flags.train.seed();
   std::unique_ptr<Plant> plant;
   std::optional<Model> learned;
   std::optional<TrainOptions> train_options;
   std::string model_source = "trained";
   if (!flags.model.empty()) {
-    const std::string where = "--model " + flags.model;
+    const std::string where = fmt::format("--model '{}'", flags.model);
     learned.emplace(Model::load(flags.model));
     plant = flags.plant.make_for(*learned, where);
     with_context(where, [&] { learned->check_compatible(*plant); });
@@ -107,24 +77,23 @@ int run_control(const ControlFlags& flags, Context& ctx) {
   const FeatureSpec& spec = learned ? learned->spec() : train_options->features;
 
   // --- Everything else the run needs, checked before any work is done.
-  ClosedLoopOptions loop;
-  loop.steps = parse_int(flags.steps, "--steps", 0);
-  if (!flags.noise.empty()) loop.process_noise = parse_sigmas(flags.noise, *plant, "--noise");
-  loop.divergence_bound = parse_nonnegative(flags.divergence_bound, "--divergence-bound");
-  if (!(loop.divergence_bound > 0.0)) {
-    throw InputError(fmt::format("--divergence-bound: '{}' must be > 0", flags.divergence_bound));
-  }
-  loop.history = with_context("--history", [&] { return history_init_from_string(flags.history); });
+  ClosedLoopOptions loop = flags.loop;
+  if (!flags.noise.empty()) loop.process_noise = expand_sigmas(flags.noise, *plant, "--noise");
   loop.seed = derive_seed(seed, {kProcessNoiseStream});
   loop.validate(*plant);
-  const double model_error = parse_nonnegative(flags.model_error, "--model-error");
+  const ControlMetrics metrics;
   const std::uint64_t model_error_seed = derive_seed(seed, {kModelErrorStream});
 
   const bool from_x0 = flags.x0_option->count() > 0;
   const std::string start_text = from_x0 ? flags.x0 : flags.start;
   const Eigen::VectorXd x0 = parse_state(start_text, *plant, from_x0 ? "--x0" : "--start");
-  const DesiredTrajectory target = parse_target(flags.target, *plant, spec);
+  const DesiredTrajectory target = parse_target(flags.target, *plant, spec, "--target");
   const Eigen::MatrixXd gain = parse_gain(flags.gain, spec.output_dim(), "--gain");
+
+  // The results folder is checked (and its temporary made) before the work,
+  // so that an --out that would be refused costs no training.
+  std::optional<OutputFolder> folder;
+  if (!flags.out.empty()) folder.emplace(flags.out, "--out");
 
   // --- Train (Sec. VI A) unless a model was loaded.
   if (train_options) {
@@ -134,94 +103,88 @@ int run_control(const ControlFlags& flags, Context& ctx) {
 
   // Sec. VI C: W -> W + dW, drawn once.
   Model model = *learned;
-  if (model_error > 0.0) {
+  if (flags.model_error > 0.0) {
     Rng rng(model_error_seed);
-    model = learned->perturbed(model_error, rng, !flags.model_error_keep_wu);
+    model = learned->perturbed(flags.model_error, rng, !flags.model_error_keep_wu);
   }
   const std::string model_what = fmt::format(
       "model ({} on {})", model_source == "trained" ? "trained" : "--model " + model_source,
       describe_plant(*plant));
-  Controller controller = with_context(model_what, [&] { return Controller(model, gain); });
+  const Controller controller = with_context(model_what, [&] { return Controller(model, gain); });
 
-  const ClosedLoopResult result =
-      run_closed_loop(*plant, model, controller, target, {x0.data(), std::size_t(x0.size())}, loop);
+  const ClosedLoopResult result = run_closed_loop(*plant, controller.model(), controller, target,
+                                                  {x0.data(), std::size_t(x0.size())}, loop);
 
-  // --- The summary.
-  const auto first = result.first_below(0.01);
-  const auto rmse = result.rmse(loop.rmse_begin, loop.rmse_end);
+  // --- The summary: the run's outcome in the schema every writer shares
+  // (closed_loop_io.hpp), then what this run was.
   nlohmann::json parameters = nlohmann::json::object();
   for (const auto& p : plant->parameters()) parameters[p.name] = p.value;
   nlohmann::json features;
   to_json(features, model.spec());
   const nlohmann::json model_json = learned->to_json();
-  nlohmann::json summary{
+  nlohmann::json summary = run_summary_json(result, metrics);
+  summary.update(nlohmann::json{
       {"format", "ngrc-control-summary"},
-      {"version", 1},
+      {"version", 2},
       {"ngrc_version", std::string(version())},
       {"git_hash", std::string(git_hash())},
-      {"status", to_string(result.status)},
-      {"diverged_at",
-       result.diverged_at ? nlohmann::json(*result.diverged_at) : nlohmann::json(nullptr)},
-      {"steps", loop.steps},
-      {"recorded_iterations", result.states.rows() - 1},
-      {"first_below_1pct", first ? nlohmann::json(*first) : nlohmann::json(nullptr)},
-      {"rmse", optional_json(rmse)},
-      {"rmse_window", {loop.rmse_begin, loop.rmse_end}},
+      {"requested_steps", loop.steps},
+      {"metrics",
+       {{"rmse_begin", metrics.rmse_begin},
+        {"rmse_end", metrics.rmse_end},
+        {"settle_threshold", metrics.settle_threshold}}},
       {"final_relative_error", result.relative_error.back()},
       {"relative_error", result.relative_error},
       {"plant", {{"name", plant->name()}, {"parameters", parameters}}},
       {"target", {{"spec", flags.target}, {"points", matrix_json(target.points())}}},
       {"start", start_text},
       {"x0", std::vector<double>(x0.data(), x0.data() + x0.size())},
-      {"final_state", std::vector<double>(result.states.row(result.states.rows() - 1).data(),
-                                          result.states.row(result.states.rows() - 1).data() +
-                                              result.states.cols())},
       {"gain", matrix_json(gain)},
       {"seed", seed},
       {"noise_sigma", loop.process_noise},
       {"noise_seed", loop.seed},
       {"model_error",
-       {{"sigma", model_error},
+       {{"sigma", flags.model_error},
         {"perturb_control_weights", !flags.model_error_keep_wu},
         {"seed", model_error_seed}}},
-      {"history", to_string(loop.history)},
+      {"history", enum_name(loop.history)},
       {"divergence_bound", loop.divergence_bound},
       {"control_condition_number", controller.control_condition_number()},
       {"model",
        {{"source", model_source}, {"features", features}, {"training", model_json["training"]}}},
       {"feature_names", model.feature_names()},
       {"weights", matrix_json(model.weights())},
-  };
-  if (model_error > 0.0) summary["learned_weights"] = model_json["weights"];
+  });
+  if (flags.model_error > 0.0) summary["learned_weights"] = model_json["weights"];
 
-  // --- Output: files only now that the run has succeeded.
-  if (!flags.out.empty()) {
-    const std::filesystem::path dir(flags.out);
-    std::error_code ec;
-    std::filesystem::create_directories(dir, ec);
-    if (ec) {
-      throw InputError(
-          fmt::format("--out: cannot create directory '{}': {}", flags.out, ec.message()));
-    }
-    const std::string csv = trajectory_csv(*plant, model, result);
-    const std::string json = summary.dump(2) + "\n";
-    write_file_atomically(dir / "trajectory.csv", [&](std::ostream& o) { o << csv; });
-    write_file_atomically(dir / "summary.json", [&](std::ostream& o) { o << json; });
+  // --- Output: the folder as one unit, only now that the run has succeeded.
+  if (folder) {
+    write_file_atomically(folder->file("trajectory.csv"), [&](std::ostream& o) {
+      CsvWriter csv(o, trajectory_columns(*plant, model.spec(), false));
+      write_trajectory_rows(csv, result, std::nullopt);
+    });
+    write_file_atomically(folder->file("summary.json"),
+                          [&](std::ostream& o) { o << summary.dump(2) << "\n"; });
+    folder->commit();
   }
   if (flags.json) {
     ctx.out << summary.dump(2) << "\n";
   } else {
+    const auto settled = result.settled_at(metrics);
+    const auto rmse = result.rmse(metrics);
     ctx.err << fmt::format(
         "ngrc: control {} toward {} from ({}), K = {}: {}{}\n", describe_plant(*plant),
         flags.target, fmt::join(summary["x0"].get<std::vector<double>>(), ", "), flags.gain,
-        to_string(result.status),
+        enum_name(result.status),
         result.diverged_at ? fmt::format(" at iteration {}", *result.diverged_at) : "");
     ctx.err << fmt::format(
-        "ngrc: first below 1% at iteration {}; rmse over {}..{}: {}; final relative error {:.3g}\n",
-        first ? std::to_string(*first) : "none", loop.rmse_begin, loop.rmse_end,
+        "ngrc: settled (relative error below {}) at iteration {}; rmse over {}..{}: {}; final "
+        "relative error {:.3g}\n",
+        format_double(metrics.settle_threshold), settled ? std::to_string(*settled) : "none",
+        metrics.rmse_begin, metrics.rmse_end,
         rmse ? fmt::format("{:.3g}", *rmse) : "n/a (run shorter)", result.relative_error.back());
   }
-  if (!flags.out.empty()) {
+  if (folder) {
     ctx.err << fmt::format("ngrc: wrote {}/trajectory.csv and {}/summary.json\n", flags.out,
                            flags.out);
   }
@@ -239,14 +202,17 @@ void add_control_command(CLI::App& app, Context& ctx) {
       "Control law (Eq. 8): u_i = W_u^-1 [Y_des,i+1 - F_hat(X_i) + K e_i], e_i = Y_i - "
       "Y_des,i.\nDefaults are the paper's (Sec. VI): henon, 10 training points, sigma_u 0.1, no "
       "noise, alpha 0, so\n  ngrc control --target fixed:2 --start fixed:1 --gain 0.9\nis the "
-      "P_U1 -> P_U2 task with K = 0.9 (first below 1% at iteration 48).\n"
+      "P_U1 -> P_U2 task with K = 0.9 (settled_at 48: the relative error is below 1% from "
+      "iteration 48).\n"
       "Seeds: the training data use --seed itself (so train --seed S and control --seed S learn "
       "the\nsame model); the process noise and the model error use streams derived from it.\n"
-      "With --model, the plant is the one the model was trained on unless --plant/--param say "
-      "otherwise.\n"
+      "With --model, the plant is the one the model records (name and parameters) unless "
+      "--plant/--param\nsay otherwise; a model that records no plant needs --plant.\n"
       "Output: a human summary on stderr; --json prints the summary on stdout; --out DIR writes\n"
       "DIR/trajectory.csv (iteration, state, u, Y_des, relative_error; u is empty on the last "
-      "row) and\nDIR/summary.json, each atomically, and only once the run has succeeded.\n"
+      "row) and\nDIR/summary.json as one unit (a temporary DIR.tmp-* renamed to DIR), only once "
+      "the run has\nsucceeded. An existing DIR is replaced only if ngrc wrote it (it holds "
+      ".ngrc-output) or it is empty.\n"
       "Exit codes: 0 when the run completes, including a run that diverged (status \"diverged\" "
       "and\ndiverged_at in the summary); 1 bad input or failed training; 2 bad command line.");
   flags->plant.add(*cmd);
@@ -257,7 +223,8 @@ void add_control_command(CLI::App& app, Context& ctx) {
       cmd->add_option("--model", flags->model,
                       "load this model file (from ngrc train) instead of training one; the "
                       "training and feature flags then do not apply")
-          ->type_name("FILE");
+          ->type_name("FILE")
+          ->check(non_empty());
   cmd->add_option("--target", flags->target,
                   "Y_des: fixed:N (N-th fixed point), orbit:P[@J] (period-P orbit from its J-th "
                   "point), seq:v1,v2,... (repeating; several outputs: ';' between points), or "
@@ -277,32 +244,29 @@ void add_control_command(CLI::App& app, Context& ctx) {
                   "0.5,0.1;0,0.3")
       ->type_name("K")
       ->required();
-  cmd->add_option("--steps", flags->steps, "N: control iterations (iterations 0..N are recorded)")
-      ->type_name("N")
-      ->capture_default_str();
-  cmd->add_option("--noise", flags->noise,
-                  "process noise sigma_d during control: one value for every state component or "
-                  "one per component (default: none)")
+  add_int(*cmd, "--steps", flags->loop.steps, Number::integer(0, kMaxRecordedSteps),
+          "N: control iterations (iterations 0..N are recorded)")
+      ->type_name("N");
+  add_reals(*cmd, "--noise", flags->noise, Number::real(kNonNegative),
+            "process noise sigma_d during control: one value for every state component or one per "
+            "component (default: none)")
       ->type_name("SIGMA");
-  cmd->add_option(
-         "--model-error", flags->model_error,
-         "sigma_dW: add dW ~ N(0, sigma^2) to every learned weight, drawn once (Sec. VI C)")
-      ->type_name("SIGMA")
-      ->capture_default_str();
+  add_real(*cmd, "--model-error", flags->model_error, Number::real(kNonNegative),
+           "sigma_dW: add dW ~ N(0, sigma^2) to every learned weight, drawn once (Sec. VI C)")
+      ->type_name("SIGMA");
   cmd->add_flag("--model-error-keep-wu", flags->model_error_keep_wu,
                 "with --model-error, leave W_u as learned (default: perturb all of W, as in the "
                 "paper)");
-  cmd->add_option("--history", flags->history,
-                  "delay-line start for k > 1 taps: hold (filled with X_0) or warmup ((k-1)s "
-                  "uncontrolled steps first)")
-      ->type_name("hold|warmup")
-      ->capture_default_str();
-  cmd->add_option("--divergence-bound", flags->divergence_bound,
-                  "a state component beyond this (or non-finite) ends the run as diverged")
-      ->type_name("B")
-      ->capture_default_str();
-  cmd->add_option("--out", flags->out, "write trajectory.csv and summary.json into this directory")
-      ->type_name("DIR");
+  add_enum(*cmd, "--history", flags->loop.history,
+           "delay-line start for k > 1 taps: hold (filled with X_0) or warmup ((k-1)s "
+           "uncontrolled steps first)");
+  add_real(*cmd, "--divergence-bound", flags->loop.divergence_bound, Number::real(kPositive),
+           "a state component beyond this (or non-finite) ends the run as diverged")
+      ->type_name("B");
+  cmd->add_option("--out", flags->out,
+                  "write trajectory.csv and summary.json into this directory (as one unit)")
+      ->type_name("DIR")
+      ->check(non_empty());
   cmd->add_flag("--json", flags->json, "print the summary as JSON on stdout");
   // Training and feature flags describe a model to train: they cannot go with
   // --model. (Checked here rather than with CLI11's excludes(), which would

@@ -14,8 +14,7 @@ namespace ngrc::cli {
 namespace {
 
 struct OrbitsFlags {
-  std::string period = "1";
-  std::string starts = "1024";
+  OrbitOptions options;
   bool json = false;
   PlantFlags plant;
 };
@@ -28,10 +27,8 @@ std::string format_complex(std::complex<double> z) {
 
 int run_orbits(const OrbitsFlags& flags, Context& ctx) {
   const auto plant = flags.plant.make();
-  OrbitOptions options;
-  options.period = parse_int(flags.period, "--period", 1);
-  options.starts = parse_int(flags.starts, "--starts", 1);
-  with_context("--period", [&] { options.validate(); });
+  const OrbitOptions& options = flags.options;
+  options.validate();  // the flags' ranges are the caps validate() checks
   const auto orbits = find_periodic_orbits(*plant, options);
   const auto names = plant->state_names();
 
@@ -98,12 +95,12 @@ void add_orbits_command(CLI::App& app, Context& ctx) {
       "For henon this gives\nP_U1 before P_U2 (period 1) and P1 -> P2 -> P3 -> P4 (period 4), "
       "which --target fixed:N and\n--target orbit:P use.\nOutput: a table on stdout (one row per "
       "point; multipliers and stability on an orbit's first\nrow), or JSON with --json.");
-  cmd->add_option("--period", flags->period, "n: the minimal period of the orbits sought")
-      ->type_name("N")
-      ->capture_default_str();
-  cmd->add_option("--starts", flags->starts, "number of Newton starting points")
-      ->type_name("N")
-      ->capture_default_str();
+  add_int(*cmd, "--period", flags->options.period, Number::integer(1, kMaxOrbitPeriod),
+          "n: the minimal period of the orbits sought")
+      ->type_name("N");
+  add_int(*cmd, "--starts", flags->options.starts, Number::integer(1, kMaxOrbitStarts),
+          "number of Newton starting points (Halton points)")
+      ->type_name("N");
   cmd->add_flag("--json", flags->json, "print the orbits as JSON on stdout");
   flags->plant.add(*cmd);
   cmd->callback([flags, &ctx] { ctx.action = [flags, &ctx] { return run_orbits(*flags, ctx); }; });

@@ -1,55 +1,46 @@
 // `ngrc reproduce` and the pieces it shares with `ngrc run`: the progress bar
-// (on stderr, only when stderr is a terminal), the Ctrl-C handler and the
-// summary printed at the end.
+// (on stderr, only when stderr is a terminal), the cancel flag (set by SIGINT
+// or SIGTERM, see cli.cpp) and the summary printed at the end.
 #include <fmt/format.h>
 #include <unistd.h>
-#include <atomic>
-#include <csignal>
+
+#include <cmath>
 #include <cstdio>
 #include <ostream>
-#include <sstream>
 
 #include "cli.hpp"
 #include "cmd_reproduce.hpp"
+#include "common_options.hpp"
 #include "ngrc/core/error.hpp"
 #include "ngrc/core/io.hpp"
+#include "ngrc/experiments/experiments.hpp"
 #include "paper/reproduce.hpp"
 
 namespace ngrc::cli {
-namespace {
 
-std::atomic<bool> g_interrupted{false};
-
-extern "C" void on_sigint(int /*signal*/) {
-  g_interrupted.store(true);
+CLI::Option* add_threads_option(CLI::App& cmd, int& threads) {
+  return add_int(cmd, "--threads", threads, Number::integer(0, kMaxThreads),
+                 "worker threads (0: all hardware threads)")
+      ->type_name("N");
 }
 
-std::vector<std::string> split_list(const std::string& text) {
-  std::vector<std::string> out;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    if (!item.empty()) out.push_back(item);
-  }
-  return out;
-}
-
-}  // namespace
-
-std::string join_command_line(int argc, const char* const* argv) {
-  std::string line;
-  for (int i = 0; i < argc; ++i) {
-    if (i > 0) line += ' ';
-    line += argv[i];
-  }
-  return line;
+CLI::Option* add_trials_option(CLI::App& cmd, std::optional<int>& trials, const std::string& help) {
+  const Number number = Number::integer(1, kMaxTrials);
+  return cmd
+      .add_option_function<std::string>(
+          "--trials",
+          [&trials, number](const std::string& text) {
+            trials = static_cast<int>(number.to_integer(text, "--trials"));
+          },
+          help + " (" + number.describe() + ")")
+      ->check(number)
+      ->type_name("N");
 }
 
 int run_reproduction(ReproduceOptions options, Context& ctx) {
-  // Ctrl-C sets the flag; the engine stops, nothing is left behind.
-  g_interrupted.store(false);
-  options.cancel = &g_interrupted;
-  const auto previous = std::signal(SIGINT, on_sigint);
+  // SIGINT/SIGTERM set ctx.cancel; the engine stops, nothing is left behind.
+  options.cancel = ctx.cancel;
+  options.command_line = ctx.command_line;
   const bool tty = isatty(fileno(stderr)) != 0;
   if (tty) {
     options.progress = [](std::string_view label, std::size_t done, std::size_t total) {
@@ -63,18 +54,11 @@ int run_reproduction(ReproduceOptions options, Context& ctx) {
       std::fflush(stderr);
     };
   }
-  ReproduceResult result;
-  try {
-    result = reproduce(options);
-  } catch (...) {
-    std::signal(SIGINT, previous);
-    throw;
-  }
-  std::signal(SIGINT, previous);
+  const ReproduceResult result = reproduce(options);
   if (result.outcome == RunOutcome::cancelled) {
     ctx.err << "ngrc: interrupted; no results were written (" << options.out.string()
             << " is unchanged)\n";
-    return 130;
+    return ctx.interrupted_exit_code();
   }
   for (const auto& w : result.warnings) ctx.err << "ngrc: warning: " << w << "\n";
   ctx.err << fmt::format("ngrc: wrote {} ({:.2f} s compute, {:.2f} s plotting)\n",
@@ -98,41 +82,57 @@ void add_reproduce_command(CLI::App& app, Context& ctx) {
       "atomically when the run completes)");
   struct Args {
     std::string out = "results";
-    int trials = 0;
-    std::uint64_t seed = 0;
-    bool have_seed = false;
+    std::optional<int> trials;
+    std::uint64_t seed = 1;
     int threads = 0;
-    std::string only;
+    std::vector<std::string> only;
     bool no_alternatives = false;
     bool no_render = false;
   };
   auto args = std::make_shared<Args>();
-  cmd->add_option("--out", args->out, "results folder")->capture_default_str();
-  cmd->add_option("--trials", args->trials, "trials per point for fig3, fig7, fig8 (paper: 100)");
-  cmd->add_option("--seed", args->seed, "master seed (default: 1, each experiment's own)");
-  cmd->add_option("--threads", args->threads, "worker threads (0: all cores)")
-      ->capture_default_str();
-  cmd->add_option("--only", args->only, "comma-separated figures, e.g. fig3,fig7");
+  cmd->add_option("--out", args->out, "results folder")
+      ->type_name("DIR")
+      ->capture_default_str()
+      ->check(non_empty());
+  add_trials_option(*cmd, args->trials, "trials per point for fig3, fig7, fig8 (paper: 100)");
+  CLI::Option* seed =
+      add_seed(*cmd, "--seed", args->seed, "master seed (default: each experiment's own, 1)");
+  seed->type_name("S");
+  seed->default_str("");
+  add_threads_option(*cmd, args->threads);
+  cmd->add_option_function<std::string>(
+         "--only",
+         [args](const std::string& text) {
+           args->only.clear();
+           for (auto name : split(text, ',')) args->only.emplace_back(trim(name));
+         },
+         "comma-separated figures, e.g. fig3,fig7 (default: all)")
+      ->type_name("LIST")
+      ->check(CLI::Validator(
+          [](std::string& text) -> std::string {
+            for (auto name : split(text, ',')) {
+              if (trim(name).empty()) {
+                return fmt::format("'{}' has an empty figure name (give e.g. fig3,fig7)",
+                                   abbreviate(text));
+              }
+            }
+            return {};
+          },
+          "", "figure list"));
   cmd->add_flag("--no-alternatives", args->no_alternatives,
                 "skip the alternative readings (faster; the report then lacks them)");
   cmd->add_flag("--no-render", args->no_render, "write gnuplot scripts but do not run gnuplot");
-  cmd->callback([&ctx, cmd, args, &app] {
-    ctx.action = [&ctx, cmd, args, &app] {
+  cmd->callback([&ctx, cmd, args] {
+    ctx.cancellable = true;
+    ctx.action = [&ctx, cmd, args] {
       ReproduceOptions options;
       options.out = args->out;
-      if (cmd->count("--trials") > 0) options.trials = args->trials;
+      options.trials = args->trials;
       if (cmd->count("--seed") > 0) options.seed = args->seed;
       options.threads = args->threads;
-      options.only = split_list(args->only);
+      options.only = args->only;
       options.alternatives = !args->no_alternatives;
       options.render = !args->no_render;
-      options.command_line = "ngrc reproduce";
-      for (const auto& o : cmd->get_options()) {
-        if (o->get_name() == "--help" || o->count() == 0) continue;
-        options.command_line += " " + o->get_name();
-        if (o->get_expected_min() > 0) options.command_line += " " + o->as<std::string>();
-      }
-      (void)app;
       return run_reproduction(std::move(options), ctx);
     };
   });

@@ -1,7 +1,6 @@
 #include "common_options.hpp"
 
 #include <fmt/format.h>
-#include <charconv>
 #include <cmath>
 #include <ostream>
 
@@ -11,12 +10,6 @@
 namespace ngrc::cli {
 
 namespace {
-
-std::vector<int> parse_int_list(std::string_view text, std::string_view what, int min) {
-  std::vector<int> values;
-  for (auto part : split(text, ',')) values.push_back(parse_int(trim(part), what, min));
-  return values;
-}
 
 // "henon: a=1.4, b=0.3, g=1; henon-mimo: ..." for the --param help.
 std::string known_parameters() {
@@ -33,45 +26,17 @@ std::string known_parameters() {
 
 }  // namespace
 
-int parse_int(std::string_view text, std::string_view what, int min) {
-  int value = 0;
-  std::string_view digits = text;
-  if (!digits.empty() && digits.front() == '+') digits.remove_prefix(1);
-  const auto r = std::from_chars(digits.data(), digits.data() + digits.size(), value);
-  if (digits.empty() || r.ec != std::errc() || r.ptr != digits.data() + digits.size()) {
-    throw InputError(fmt::format("{}: '{}' is not an integer", what, text));
-  }
-  if (value < min) throw InputError(fmt::format("{}: '{}' must be >= {}", what, text, min));
-  return value;
-}
-
-std::uint64_t parse_seed(std::string_view text, std::string_view what) {
-  std::uint64_t value = 0;
-  const auto r = std::from_chars(text.data(), text.data() + text.size(), value);
-  if (text.empty() || r.ec != std::errc() || r.ptr != text.data() + text.size()) {
-    throw InputError(fmt::format("{}: '{}' is not a non-negative integer below 2^64", what, text));
-  }
-  return value;
-}
-
-double parse_nonnegative(std::string_view text, std::string_view what) {
-  const double value = parse_finite_double(text, what);
-  if (value < 0.0) throw InputError(fmt::format("{}: '{}' must be >= 0", what, text));
-  return value;
-}
-
-std::vector<double> parse_sigmas(std::string_view text, const Plant& plant, std::string_view what) {
-  const auto parts = split(text, ',');
-  std::vector<double> sigma;
-  for (auto part : parts) sigma.push_back(parse_nonnegative(trim(part), what));
+std::vector<double> expand_sigmas(const std::vector<double>& given, const Plant& plant,
+                                  std::string_view what) {
+  std::vector<double> sigma = given;
   const auto ds = static_cast<std::size_t>(plant.state_dim());
   if (sigma.size() == 1) {
     sigma.assign(ds, sigma[0]);
   } else if (sigma.size() != ds) {
     throw InputError(fmt::format(
-        "{}: '{}' has {} values; give one (for every component) or {} (one per state component "
+        "{}: {} values given; give one (for every component) or {} (one per state component "
         "of plant '{}')",
-        what, text, sigma.size(), ds, plant.name()));
+        what, sigma.size(), ds, plant.name()));
   }
   bool any = false;
   for (double s : sigma) any = any || s != 0.0;
@@ -90,11 +55,10 @@ std::vector<int> parse_components(std::string_view text, const Plant& plant,
       if (names[k] == part) index = static_cast<int>(k);
     }
     if (index < 0) {
-      int value = -1;
-      const auto r = std::from_chars(part.data(), part.data() + part.size(), value);
-      if (!part.empty() && r.ec == std::errc() && r.ptr == part.data() + part.size() &&
-          value >= 0 && value < plant.state_dim()) {
-        index = value;
+      try {
+        index = static_cast<int>(parse_integer(part, what, 0, plant.state_dim() - 1));
+      } catch (const InputError&) {
+        index = -1;  // reported below with the names and the index range
       }
     }
     if (index < 0) {
@@ -115,8 +79,9 @@ ParameterMap parse_parameters(const std::vector<std::string>& items, std::string
       throw InputError(fmt::format("{}: '{}' is not NAME=VALUE", what, item));
     }
     const std::string name(trim(std::string_view(item).substr(0, eq)));
-    map[name] = parse_finite_double(trim(std::string_view(item).substr(eq + 1)),
-                                    fmt::format("{} {}", what, name));
+    // The value is read like every numeric flag (flag_values.hpp).
+    map[name] = Number::real(kAny).to_real(trim(std::string_view(item).substr(eq + 1)),
+                                           fmt::format("{} {}", what, name));
   }
   return map;
 }
@@ -147,7 +112,12 @@ std::unique_ptr<Plant> PlantFlags::make() const {
 std::unique_ptr<Plant> PlantFlags::make_for(const Model& model, std::string_view where) const {
   const TrainingInfo& info = model.info();
   const bool named = name_option != nullptr && name_option->count() > 0;
-  if (!named && info.plant.empty()) return make();
+  if (!named && info.plant.empty()) {
+    throw InputError(fmt::format(
+        "{}: the model records no plant (no training.plant); give the plant it was trained on "
+        "with --plant (and --param)",
+        where));
+  }
   const std::string plant_name = named ? name : info.plant;
   ParameterMap parameters;
   if (plant_name == info.plant) parameters = info.plant_parameters;
@@ -160,24 +130,28 @@ std::unique_ptr<Plant> PlantFlags::make_for(const Model& model, std::string_view
 // ---- FeatureFlags -----------------------------------------------------------
 
 void FeatureFlags::add(CLI::App& cmd) {
+  const auto limits = [](std::string_view key) {
+    return integer_range<int>(field_limits<FeatureSpec>(key));
+  };
   options.push_back(cmd.add_option("--observe", observe,
                                    "observed state components X (inputs), as names or 0-based "
                                    "indices, e.g. x,y or 0 (default: all)")
-                        ->type_name("LIST"));
+                        ->type_name("LIST")
+                        ->check(non_empty()));
   options.push_back(cmd.add_option("--outputs", outputs,
                                    "predicted and controlled components Y, e.g. x (default: the "
                                    "first d_u components, x for henon)")
-                        ->type_name("LIST"));
-  options.push_back(cmd.add_option("--taps", taps, "k: time-delay taps of the linear features")
-                        ->type_name("K")
-                        ->capture_default_str());
-  options.push_back(cmd.add_option("--skip", skip, "s: spacing of the taps in iterations")
-                        ->type_name("S")
-                        ->capture_default_str());
+                        ->type_name("LIST")
+                        ->check(non_empty()));
+  options.push_back(add_int(cmd, "--taps", given.taps, limits("taps"),
+                            "k: time-delay taps of the linear features")
+                        ->type_name("K"));
   options.push_back(
-      cmd.add_option("--orders", orders, "monomial orders of the nonlinear features, e.g. 2,3")
-          ->type_name("LIST")
-          ->capture_default_str());
+      add_int(cmd, "--skip", given.skip, limits("skip"), "s: spacing of the taps in iterations")
+          ->type_name("S"));
+  options.push_back(add_ints(cmd, "--orders", given.orders, limits("orders"),
+                             "monomial orders of the nonlinear features, e.g. 2,3")
+                        ->type_name("LIST"));
   options.push_back(
       cmd.add_flag("--no-constant", no_constant, "leave out the constant feature c = 1"));
 }
@@ -186,9 +160,9 @@ FeatureSpec FeatureFlags::resolve(const Plant& plant) const {
   FeatureSpec spec = default_feature_spec(plant);
   if (!observe.empty()) spec.observed = parse_components(observe, plant, "--observe");
   if (!outputs.empty()) spec.outputs = parse_components(outputs, plant, "--outputs");
-  spec.taps = parse_int(taps, "--taps", 1);
-  spec.skip = parse_int(skip, "--skip", 1);
-  spec.orders = parse_int_list(orders, "--orders", 2);
+  spec.taps = given.taps;
+  spec.skip = given.skip;
+  spec.orders = given.orders;
   spec.constant = !no_constant;
   spec.validate();
   return spec;
@@ -198,53 +172,53 @@ FeatureSpec FeatureFlags::resolve(const Plant& plant) const {
 
 void TrainFlags::add(CLI::App& cmd, std::string noise_flag_name, const std::string& seed_help) {
   noise_flag = std::move(noise_flag_name);
-  options.push_back(
-      cmd.add_option("--points", points, "M_train: training samples (the paper uses 10)")
-          ->type_name("M")
-          ->capture_default_str());
-  options.push_back(cmd.add_option("--test-points", test_points,
-                                   "M_test: held-out samples after the training ones (default 0, "
-                                   "or 50 with --alpha auto)")
+  const auto limits = [](std::string_view key) {
+    return integer_range<int>(field_limits<TrainingDataOptions>(key));
+  };
+  options.push_back(add_int(cmd, "--points", given.data.train_points, limits("points"),
+                            "M_train: training samples (the paper uses 10)")
                         ->type_name("M"));
-  seed_option = cmd.add_option("--seed", seed, seed_help)->type_name("S")->capture_default_str();
-  options.push_back(cmd.add_option(noise_flag, noise,
-                                   "process noise sigma_d in the training data: one value for "
-                                   "every state component or one per component, e.g. 1e-3 or "
-                                   "1e-3,0 (default: none)")
+  test_points_option = add_int(cmd, "--test-points", given.data.test_points, limits("test_points"),
+                               "M_test: held-out samples after the training ones (default 0, or "
+                               "50 with --alpha auto)",
+                               false)
+                           ->type_name("M");
+  options.push_back(test_points_option);
+  seed_option = add_seed(cmd, "--seed", given.seed, seed_help)->type_name("S");
+  options.push_back(add_reals(cmd, noise_flag, noise, Number::real(kNonNegative),
+                              "process noise sigma_d in the training data: one value for every "
+                              "state component or one per component, e.g. 1e-3 or 1e-3,0 "
+                              "(default: none)")
                         ->type_name("SIGMA"));
-  options.push_back(
-      cmd.add_option("--sigma-u", sigma_u, "sigma_u: standard deviation of the training input u")
-          ->type_name("SIGMA")
-          ->capture_default_str());
-  options.push_back(cmd.add_option("--alpha", alpha,
-                                   "ridge parameter alpha >= 0, or 'auto' to pick alpha in [0, 1] "
-                                   "minimising the RMSE on the test points")
+  options.push_back(add_real(cmd, "--sigma-u", given.data.sigma_u, Number::real(kNonNegative),
+                             "sigma_u: standard deviation of the training input u")
+                        ->type_name("SIGMA"));
+  const Number alpha = Number::real(kNonNegative).or_word("auto");
+  options.push_back(cmd.add_option_function<std::string>(
+                           "--alpha",
+                           [this, alpha](const std::string& text) {
+                             given.auto_alpha = text == "auto";
+                             if (!given.auto_alpha) given.alpha = alpha.to_real(text, "--alpha");
+                           },
+                           "ridge parameter alpha, or 'auto' to pick alpha in [0, 1] minimising "
+                           "the RMSE on the test points (" +
+                               alpha.describe() + ")")
+                        ->check(alpha)
                         ->type_name("ALPHA|auto")
-                        ->capture_default_str());
-}
-
-std::uint64_t TrainFlags::resolve_seed() const {
-  return parse_seed(seed, "--seed");
+                        ->default_str("0"));
 }
 
 TrainOptions TrainFlags::resolve(const Plant& plant, FeatureSpec features) const {
-  TrainOptions options;
+  TrainOptions options = given;
   options.features = std::move(features);
-  options.seed = resolve_seed();
-  options.data.train_points = parse_int(points, "--points", 1);
-  options.auto_alpha = alpha == "auto";
-  if (!options.auto_alpha) options.alpha = parse_nonnegative(alpha, "--alpha");
-  if (!test_points.empty()) {
-    options.data.test_points = parse_int(test_points, "--test-points", 0);
-  } else if (options.auto_alpha) {
-    options.data.test_points = 50;
-  }
+  if (options.auto_alpha && test_points_option->count() == 0) options.data.test_points = 50;
   if (options.auto_alpha && options.data.test_points < 1) {
     throw InputError("--alpha auto selects alpha on the test points and needs --test-points >= 1");
   }
-  options.data.sigma_u = parse_nonnegative(sigma_u, "--sigma-u");
-  if (!noise.empty()) options.data.noise_sigma = parse_sigmas(noise, plant, noise_flag);
+  options.data.noise_sigma =
+      noise.empty() ? std::vector<double>{} : expand_sigmas(noise, plant, noise_flag);
   options.validate(plant);
+  options.data.validate(plant, options.features);
   return options;
 }
 

@@ -1,12 +1,12 @@
-// Flag groups and value parsers shared by the subcommands.
+// Flag groups shared by the subcommands.
 //
-// Every flag is read by CLI11 as text and converted here, so that a bad value
-// always gives one message that names the flag and the text, e.g.
-//   --steps: 'ten' is not an integer
-//   --noise: 'nan' is not a finite number
-// (CLI11's own number parsing accepts "nan" and "inf"; ngrc never does). All
-// of these throw ngrc::InputError, which cli.cpp turns into
-// "ngrc: error: <message>" and exit code 1.
+// Numbers are read by the one validator of flag_values.hpp; the flags fill the
+// core's own option structs (TrainOptions, FeatureSpec, TrainingDataOptions)
+// and take their ranges from those structs' visit_fields, so a flag accepts
+// exactly what the struct documents. Syntax that depends on the plant (state
+// component names, one sigma per component) is resolved once the plant is
+// known. Errors are ngrc::InputError naming the flag, which cli.cpp turns
+// into "ngrc: error: <message>" and exit code 1.
 #pragma once
 
 #include <CLI/CLI.hpp>
@@ -17,6 +17,7 @@
 #include <string_view>
 #include <vector>
 
+#include "flag_values.hpp"
 #include "ngrc/core/error.hpp"
 #include "ngrc/core/features.hpp"
 #include "ngrc/core/model.hpp"
@@ -25,19 +26,13 @@
 
 namespace ngrc::cli {
 
-// ---- Value parsers (each throws InputError naming `what`) -----------------
+// ---- Plant-dependent values (each throws InputError naming `what`) --------
 
-/// A whole-string integer >= `min`.
-[[nodiscard]] int parse_int(std::string_view text, std::string_view what, int min);
-/// A whole-string unsigned 64-bit integer (a seed).
-[[nodiscard]] std::uint64_t parse_seed(std::string_view text, std::string_view what);
-/// A finite double >= 0.
-[[nodiscard]] double parse_nonnegative(std::string_view text, std::string_view what);
 /// Standard deviations per state component: one value (applied to every
-/// component) or a comma-separated list with one value per component, each
-/// finite and >= 0. All zeros give an empty list (no noise).
-[[nodiscard]] std::vector<double> parse_sigmas(std::string_view text, const Plant& plant,
-                                               std::string_view what);
+/// component) or one value per component (each already checked finite and
+/// >= 0 by the flag's validator). All zeros give an empty list (no noise).
+[[nodiscard]] std::vector<double> expand_sigmas(const std::vector<double>& sigma,
+                                                const Plant& plant, std::string_view what);
 /// Comma-separated state components, each a name from the plant ("x,y") or a
 /// 0-based index ("0,1").
 [[nodiscard]] std::vector<int> parse_components(std::string_view text, const Plant& plant,
@@ -64,8 +59,10 @@ struct PlantFlags {
   [[nodiscard]] std::unique_ptr<Plant> make() const;
   /// The plant a loaded model was trained on (name and parameters from its
   /// training info), with --plant and --param applied on top; --plant with
-  /// another name starts from that plant's defaults. `where` names the model
-  /// file in errors about its recorded plant.
+  /// another name starts from that plant's defaults. Without --plant, a model
+  /// that records no plant is refused (InputError naming `where`, the model
+  /// file): ngrc never guesses the plant. `where` names the file in errors
+  /// about its recorded plant.
   [[nodiscard]] std::unique_ptr<Plant> make_for(const Model& model, std::string_view where) const;
 };
 
@@ -73,9 +70,8 @@ struct PlantFlags {
 struct FeatureFlags {
   std::string observe;
   std::string outputs;
-  std::string taps = "1";
-  std::string skip = "1";
-  std::string orders = "2";
+  /// taps, skip, orders and constant as given (the rest comes from the plant).
+  FeatureSpec given;
   bool no_constant = false;
   std::vector<CLI::Option*> options;
 
@@ -88,20 +84,18 @@ struct FeatureFlags {
 /// --alpha. `noise_flag` is "--noise" in `train` and "--train-noise" in
 /// `control` (where --noise is the process noise during control).
 struct TrainFlags {
-  std::string points = "10";
-  std::string test_points;
-  std::string seed = "1";
-  std::string noise;
-  std::string sigma_u = "0.1";
-  std::string alpha = "0";
+  /// The options the flags fill (features are set by resolve()).
+  TrainOptions given;
+  std::vector<double> noise;  ///< one sigma, or one per state component
   std::string noise_flag = "--noise";
   CLI::Option* seed_option = nullptr;
+  CLI::Option* test_points_option = nullptr;
   /// The flags that only make sense when training (not --seed).
   std::vector<CLI::Option*> options;
 
   /// `seed_help` describes --seed (its meaning differs between subcommands).
   void add(CLI::App& cmd, std::string noise_flag_name, const std::string& seed_help);
-  [[nodiscard]] std::uint64_t resolve_seed() const;
+  [[nodiscard]] std::uint64_t seed() const { return given.seed; }
   [[nodiscard]] TrainOptions resolve(const Plant& plant, FeatureSpec features) const;
 };
 

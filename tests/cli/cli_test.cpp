@@ -7,12 +7,15 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
+#include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "cli.hpp"
@@ -255,7 +258,7 @@ TEST_F(CliTest, ModelWhoseFeaturesDoNotMatchThePlant) {
   ASSERT_EQ(run_cli({"train", "--out", model}).code, 0);
   expect_error(run_cli({"control", "--model", model, "--plant", "henon-mimo", "--target", "fixed:2",
                         "--gain", "0.9"}),
-               1, {"--model " + model, "henon-mimo", "control_dim"});
+               1, {"--model '" + model + "'", "henon-mimo", "control_dim"});
   // Training flags cannot be combined with --model.
   const auto r = run_cli(
       {"control", "--model", model, "--points", "20", "--target", "fixed:2", "--gain", "0.9"});
@@ -306,7 +309,9 @@ TEST_F(CliTest, BadInputLeavesExistingControlOutputUnchanged) {
   expect_error(run_cli({"control", "--target", "fixed:7", "--gain", "0.9", "--out", out}), 1,
                {"--target"});
   EXPECT_EQ(slurp(fs::path(out) / "summary.json"), before);
-  EXPECT_EQ(std::distance(fs::directory_iterator(out), fs::directory_iterator()), 2);
+  // trajectory.csv, summary.json and the marker of a folder ngrc wrote.
+  EXPECT_EQ(std::distance(fs::directory_iterator(out), fs::directory_iterator()), 3);
+  EXPECT_TRUE(fs::is_regular_file(fs::path(out) / ".ngrc-output"));
 }
 
 // ---------------------------------------------------------------- help ------
@@ -363,7 +368,7 @@ TEST_F(CliTest, FixedPointTaskWithGainPointNineTakes48Iterations) {
   const auto j = json_of(run_cli(fig4({"--json"})));
   EXPECT_EQ(j["status"], "ok");
   EXPECT_TRUE(j["diverged_at"].is_null());
-  EXPECT_EQ(j["first_below_1pct"], 48);
+  EXPECT_EQ(j["settled_at"], 48);
   const auto e = j["relative_error"].get<std::vector<double>>();
   ASSERT_EQ(e.size(), 151u);
   // Eq. 10: e_{i+1} = K e_i for a perfectly learned model.
@@ -383,13 +388,13 @@ TEST_F(CliTest, GainZeroReachesTheTargetInOneStep) {
   const auto j = json_of(
       run_cli({"control", "--target", "fixed:2", "--start", "fixed:1", "--gain", "0", "--json"}));
   EXPECT_LE(j["relative_error"][1].get<double>(), 1e-13);
-  EXPECT_EQ(j["first_below_1pct"], 1);
+  EXPECT_EQ(j["settled_at"], 1);
 }
 
 TEST_F(CliTest, PeriodFourTaskTakes50Iterations) {
   const auto j = json_of(
       run_cli({"control", "--target", "orbit:4", "--x0", "-1,0", "--gain", "0.9", "--json"}));
-  EXPECT_EQ(j["first_below_1pct"], 50);
+  EXPECT_EQ(j["settled_at"], 50);
   EXPECT_EQ(j["target"]["points"].size(), 4u);
   const auto k =
       json_of(run_cli({"control", "--target", "orbit:4", "--x0", "-1,0", "--gain", "0", "--json"}));
@@ -399,7 +404,7 @@ TEST_F(CliTest, PeriodFourTaskTakes50Iterations) {
 TEST_F(CliTest, ArbitraryPlusMinusOnePointFiveTakes44Iterations) {
   const auto j = json_of(
       run_cli({"control", "--target", "seq:-1.5,1.5", "--x0", "0,0", "--gain", "0.9", "--json"}));
-  EXPECT_EQ(j["first_below_1pct"], 44);
+  EXPECT_EQ(j["settled_at"], 44);
   EXPECT_EQ(j["target"]["points"][0][0], -1.5);
 }
 
@@ -411,7 +416,7 @@ TEST_F(CliTest, TargetFromCsvFileEqualsTheSameSequence) {
   const auto s = json_of(
       run_cli({"control", "--target", "seq:-1.5,1.5", "--x0", "0,0", "--gain", "0.9", "--json"}));
   EXPECT_EQ(f["relative_error"], s["relative_error"]);
-  EXPECT_EQ(f["first_below_1pct"], 44);
+  EXPECT_EQ(f["settled_at"], 44);
 }
 
 TEST_F(CliTest, TrainThenControlWithTheModelReproducesTheRun) {
@@ -427,7 +432,7 @@ TEST_F(CliTest, TrainThenControlWithTheModelReproducesTheRun) {
   const auto loaded = json_of(run_cli(fig4({"--seed", "7", "--model", model, "--json"})));
   EXPECT_EQ(direct["relative_error"], loaded["relative_error"]);
   EXPECT_EQ(direct["weights"], loaded["weights"]);
-  EXPECT_EQ(direct["first_below_1pct"], 48);
+  EXPECT_EQ(direct["settled_at"], 48);
   EXPECT_EQ(loaded["model"]["source"], model);
 
   // A model trained on other parameters controls that plant by default.
@@ -435,7 +440,7 @@ TEST_F(CliTest, TrainThenControlWithTheModelReproducesTheRun) {
   ASSERT_EQ(run_cli({"train", "--param", "a=1.2", "--out", other}).code, 0);
   const auto j = json_of(run_cli(fig4({"--model", other, "--json"})));
   EXPECT_EQ(j["plant"]["parameters"]["a"], 1.2);
-  EXPECT_EQ(j["first_below_1pct"], 48);
+  EXPECT_EQ(j["settled_at"], 48);
 }
 
 TEST_F(CliTest, OutDirectoryHoldsTrajectoryAndSummary) {
@@ -544,7 +549,7 @@ TEST_F(CliTest, TrainingAndFeatureFlagsReachTheModel) {
   // Partial observation with two taps: the P_U1 -> P_U2 task still takes 48.
   const auto p =
       json_of(run_cli(fig4({"--observe", "x", "--taps", "2", "--points", "20", "--json"})));
-  EXPECT_EQ(p["first_below_1pct"], 48);
+  EXPECT_EQ(p["settled_at"], 48);
 }
 
 TEST_F(CliTest, MimoPlantWithMatrixGain) {
@@ -557,6 +562,306 @@ TEST_F(CliTest, MimoPlantWithMatrixGain) {
   expect_error(
       run_cli({"control", "--plant", "henon-mimo", "--target", "seq:0.5,0.1", "--gain", "0.5,0.2"}),
       1, {"--gain", "square"});
+}
+
+// ------------------------------------------------- hostile command lines ----
+// Each test below failed on the code before the layered library (issue 6).
+
+std::string fig4_toml() {
+  return std::string(NGRC_SOURCE_DIR) + "/apps/paper/figures/fig4.toml";
+}
+
+// The folders beside `dir` whose name starts with "<name of dir>.tmp-".
+std::vector<fs::path> temporaries_of(const fs::path& dir) {
+  std::vector<fs::path> found;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir.parent_path(), ec)) {
+    if (e.path().filename().string().rfind(dir.filename().string() + ".tmp-", 0) == 0)
+      found.push_back(e.path());
+  }
+  return found;
+}
+
+TEST_F(CliTest, EverySubcommandRefusesTheSameMalformedNumbersWithOneMessage) {
+  const auto model = path("m.json");
+  const auto out = path("r");
+  // (arguments before the flag, flag, arguments after)
+  struct Case {
+    std::vector<std::string> args;
+    std::string flag;
+  };
+  const std::vector<Case> cases{
+      {{"orbits"}, "--period"},
+      {{"orbits"}, "--starts"},
+      {{"train", "--out", model}, "--points"},
+      {{"train", "--out", model}, "--test-points"},
+      {{"train", "--out", model}, "--seed"},
+      {{"train", "--out", model}, "--taps"},
+      {{"train", "--out", model}, "--skip"},
+      {{"train", "--out", model}, "--orders"},
+      {{"train", "--out", model}, "--sigma-u"},
+      {{"train", "--out", model}, "--noise"},
+      {{"train", "--out", model}, "--alpha"},
+      {fig4({}), "--steps"},
+      {fig4({}), "--seed"},
+      {fig4({}), "--noise"},
+      {fig4({}), "--train-noise"},
+      {fig4({}), "--model-error"},
+      {fig4({}), "--divergence-bound"},
+      {{"reproduce", "--out", out, "--only", "nosuchfig"}, "--seed"},
+      {{"reproduce", "--out", out, "--only", "nosuchfig"}, "--trials"},
+      {{"reproduce", "--out", out, "--only", "nosuchfig"}, "--threads"},
+      {{"run", "no-such-file.toml", "--out", out}, "--seed"},
+      {{"run", "no-such-file.toml", "--out", out}, "--trials"},
+      {{"run", "no-such-file.toml", "--out", out}, "--threads"},
+  };
+  for (const auto& c : cases) {
+    for (const std::string bad : {"nan", "inf", "+-1", "+1", "0x10", "1x", "1 ", "", "-1e999"}) {
+      auto args = c.args;
+      args.push_back(c.flag);
+      args.push_back(bad);
+      const auto r = run_cli(args);
+      SCOPED_TRACE(c.flag + " '" + bad + "'");
+      expect_error(r, 1, {c.flag + ": '" + bad + "' is not "});
+    }
+  }
+  EXPECT_FALSE(fs::exists(model));
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST_F(CliTest, SeedMinusOneIsRefusedNotReadAs2To64MinusOne) {
+  const auto out = path("r");
+  const std::string message = "--seed: '-1' is not an integer in 0..18446744073709551615";
+  expect_error(run_cli({"reproduce", "--seed", "-1", "--only", "fig4", "--out", out}), 1,
+               {message});
+  expect_error(run_cli({"run", fig4_toml(), "--seed", "-1", "--out", out}), 1, {message});
+  expect_error(run_cli({"train", "--seed", "-1", "--out", path("m.json")}), 1, {message});
+  expect_error(run_cli(fig4({"--seed", "-1"})), 1, {message});
+  EXPECT_FALSE(fs::exists(out));
+  // The largest seed is accepted.
+  EXPECT_EQ(run_cli(fig4({"--seed", "18446744073709551615", "--steps", "5"})).code, 0);
+  expect_error(run_cli(fig4({"--seed", "18446744073709551616"})), 1,
+               {"--seed: '18446744073709551616' is not an integer"});
+}
+
+TEST_F(CliTest, ThreadsHaveAnUpperBoundAndLeaveNoTemporary) {
+  const auto out = path("r");
+  for (const std::string n : {"1073741824", "100000000", "1025", "-1"}) {
+    expect_error(
+        run_cli({"reproduce", "--only", "fig4", "--no-render", "--threads", n, "--out", out}), 1,
+        {"--threads: '" + n + "' is not an integer in 0..1024"});
+    expect_error(run_cli({"run", fig4_toml(), "--no-render", "--threads", n, "--out", out}), 1,
+                 {"--threads: '" + n + "'"});
+  }
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_TRUE(temporaries_of(out).empty());
+  EXPECT_NE(run_cli({"reproduce", "--help"}).out.find("0..1024"), std::string::npos);
+  EXPECT_NE(run_cli({"run", "--help"}).out.find("0..1024"), std::string::npos);
+}
+
+TEST_F(CliTest, EmptyModelOutAndOnlyAreRefused) {
+  expect_error(run_cli(fig4({"--model", ""})), 1, {"--model", "empty"});
+  expect_error(run_cli(fig4({"--out", ""})), 1, {"--out", "empty"});
+  expect_error(run_cli({"train", "--out", ""}), 1, {"--out", "empty"});
+  const auto out = path("r");
+  for (const std::string only : {"", ",", "fig4,", "fig4,,fig2", " "}) {
+    expect_error(run_cli({"reproduce", "--only", only, "--out", out}), 1,
+                 {"--only: '" + only + "'", "empty figure name"});
+  }
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST_F(CliTest, EverySizeFlagHasACapNamedInItsMessage) {
+  const auto model = path("m.json");
+  expect_error(run_cli({"train", "--test-points", "2147483647", "--out", model}), 1,
+               {"--test-points: '2147483647' is not an integer in 0..10000000"});
+  expect_error(run_cli({"train", "--points", "2147483647", "--out", model}), 1,
+               {"--points: '2147483647' is not an integer in 1..10000000"});
+  expect_error(run_cli({"train", "--taps", "2147483647", "--out", model}), 1, {"--taps"});
+  expect_error(run_cli({"train", "--orders", "2,99", "--out", model}), 1,
+               {"--orders: '99' is not an integer in 2..8"});
+  expect_error(run_cli({"train", "--orders", "2,,3", "--out", model}), 1,
+               {"--orders: '' is not an integer in 2..8"});
+  expect_error(run_cli({"train", "--noise", "1e-3,", "--out", model}), 1,
+               {"--noise: '' is not a finite number >= 0"});
+  // Within the caps of each flag, but too large a dataset together: refused
+  // before any allocation, naming what is too large.
+  const auto big = run_cli({"train", "--points", "10000000", "--test-points", "10000000", "--taps",
+                            "20", "--out", model});
+  EXPECT_EQ(big.code, 1) << big.err;
+  EXPECT_EQ(big.err.find("bad_alloc"), std::string::npos) << big.err;
+  EXPECT_FALSE(fs::exists(model));
+  expect_error(run_cli(fig4({"--steps", "10000001"})), 1,
+               {"--steps: '10000001' is not an integer in 0..10000000"});
+  expect_error(run_cli({"orbits", "--starts", "2147483647"}), 1,
+               {"--starts: '2147483647' is not an integer in 1..1000000"});
+  expect_error(run_cli({"orbits", "--period", "65"}), 1,
+               {"--period: '65' is not an integer in 1..64"});
+  const auto out = path("r");
+  expect_error(run_cli({"reproduce", "--trials", "1000001", "--out", out}), 1,
+               {"--trials: '1000001' is not an integer in 1..1000000"});
+  expect_error(run_cli({"run", fig4_toml(), "--trials", "2147483648", "--out", out}), 1,
+               {"--trials: '2147483648'"});
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST_F(CliTest, TrainOutRefusesASymlinkADeviceAndADirectory) {
+  const auto target = path("precious.txt");
+  write_text(target, "keep me\n");
+  const auto link = path("link.json");
+  fs::create_symlink(target, link);
+  expect_error(run_cli({"train", "--out", link}), 1,
+               {"--out '" + link + "'", "not a regular file"});
+  EXPECT_TRUE(fs::is_symlink(link));
+  EXPECT_EQ(slurp(target), "keep me\n");
+
+  expect_error(run_cli({"train", "--out", "/dev/null"}), 1, {"'/dev/null'", "not a regular file"});
+  EXPECT_TRUE(fs::is_character_file("/dev/null"));
+
+  const auto folder = path("folder");
+  fs::create_directory(folder);
+  expect_error(run_cli({"train", "--out", folder}), 1, {"not a regular file"});
+  EXPECT_TRUE(fs::is_directory(folder));
+  // A regular file is replaced (atomically), as before.
+  const auto model = path("m.json");
+  write_text(model, "old\n");
+  ASSERT_EQ(run_cli({"train", "--out", model}).code, 0);
+  EXPECT_NE(slurp(model), "old\n");
+}
+
+TEST_F(CliTest, ControlSummaryFinalStateIsTheLastTrajectoryRow) {
+  const auto out = path("run");
+  const auto r = run_cli(fig4({"--out", out, "--json"}));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto summary = nlohmann::json::parse(r.out);
+  // The last row (u is empty there: no control after the last state).
+  std::istringstream lines(slurp(fs::path(out) / "trajectory.csv"));
+  std::string header;
+  std::string line;
+  std::string last;
+  ASSERT_TRUE(std::getline(lines, header));
+  EXPECT_EQ(header, "iteration,x,y,u,x_des,relative_error");
+  while (std::getline(lines, line)) last = line;
+  const auto cells = ngrc::split(last, ',');
+  ASSERT_EQ(cells.size(), 6u) << last;
+  EXPECT_EQ(cells[0], "150");
+  const double x = ngrc::parse_finite_double(cells[1], "x");
+  const double y = ngrc::parse_finite_double(cells[2], "y");
+  ASSERT_EQ(summary["final_state"].size(), 2u);
+  EXPECT_EQ(summary["final_state"][0].get<double>(), x);
+  EXPECT_EQ(summary["final_state"][1].get<double>(), y);
+  // At P_U2 (Sec. VI B): y = b x = -0.33941, not the start's 0.18941.
+  EXPECT_NEAR(y, -0.33941, 5e-6);
+  EXPECT_EQ(summary["final_output"][0].get<double>(), x);
+  EXPECT_EQ(summary["steps"], 150);
+}
+
+TEST_F(CliTest, ControlOutIsWrittenAsOneUnitAndRefusesForeignFolders) {
+  const auto out = path("run");
+  ASSERT_EQ(run_cli(fig4({"--steps", "10", "--out", out})).code, 0);
+  EXPECT_TRUE(fs::is_regular_file(fs::path(out) / ".ngrc-output"));
+  EXPECT_TRUE(temporaries_of(out).empty());
+  // Re-running replaces a folder ngrc wrote.
+  ASSERT_EQ(run_cli(fig4({"--steps", "20", "--out", out})).code, 0);
+  EXPECT_EQ(nlohmann::json::parse(slurp(fs::path(out) / "summary.json"))["steps"], 20);
+
+  // A folder that ngrc did not write is never replaced.
+  const auto mine = path("mine");
+  fs::create_directory(mine);
+  write_text(fs::path(mine) / "notes.txt", "mine\n");
+  expect_error(run_cli(fig4({"--out", mine})), 1, {"--out", "not written by ngrc"});
+  EXPECT_EQ(slurp(fs::path(mine) / "notes.txt"), "mine\n");
+  EXPECT_EQ(std::distance(fs::directory_iterator(mine), fs::directory_iterator()), 1);
+  EXPECT_TRUE(temporaries_of(mine).empty());
+
+  // A temporary left by a killed run (its marker's pid is gone) is removed by
+  // the next run beside it.
+  const fs::path stale = fs::path(out).string() + ".tmp-killed";
+  fs::create_directory(stale);
+  write_text(stale / ".ngrc-output", "ngrc-output\npid 999999999\n");
+  write_text(stale / "trajectory.csv", "partial\n");
+  ASSERT_EQ(run_cli(fig4({"--steps", "5", "--out", out})).code, 0);
+  EXPECT_FALSE(fs::exists(stale));
+  EXPECT_TRUE(temporaries_of(out).empty());
+}
+
+TEST_F(CliTest, ControlWithAModelUsesItsPlantOrRefusesAModelWithoutOne) {
+  const auto model = path("m.json");
+  ASSERT_EQ(run_cli({"train", "--plant", "henon-mimo", "--out", model}).code, 0);
+  // No --plant: the plant the model records (henon-mimo, two controls).
+  const auto j = json_of(run_cli({"control", "--model", model, "--target", "seq:0.5,0.1", "--x0",
+                                  "0,0", "--gain", "0.5", "--json"}));
+  EXPECT_EQ(j["plant"]["name"], "henon-mimo");
+
+  auto doc = nlohmann::json::parse(slurp(model));
+  doc["training"].erase("plant");
+  doc["training"].erase("plant_parameters");
+  const auto anonymous = path("anonymous.json");
+  write_text(anonymous, doc.dump(2));
+  expect_error(run_cli({"control", "--model", anonymous, "--target", "seq:0.5,0.1", "--x0", "0,0",
+                        "--gain", "0.5"}),
+               1, {"--model '" + anonymous + "'", "records no plant", "--plant"});
+  // Naming the plant makes it usable.
+  EXPECT_EQ(run_cli({"control", "--model", anonymous, "--plant", "henon-mimo", "--target",
+                     "seq:0.5,0.1", "--x0", "0,0", "--gain", "0.5"})
+                .code,
+            0);
+}
+
+TEST_F(CliTest, TargetStartAndGainErrorsNameTheFlagAndText) {
+  expect_error(run_cli({"control", "--target", "orbit:65", "--gain", "0.9"}), 1,
+               {"--target 'orbit:65': "});
+  const auto r = run_cli({"control", "--target", "orbit:65", "--gain", "0.9"});
+  EXPECT_EQ(r.err.find("orbits:"), std::string::npos) << r.err;
+  expect_error(run_cli({"control", "--target", "fixed:2", "--start", "fixed:0", "--gain", "0.9"}),
+               1, {"--start 'fixed:0'"});
+  expect_error(run_cli({"control", "--target", "fixed:2", "--gain", "0x1"}), 1, {"--gain"});
+}
+
+TEST_F(CliTest, RunJsonRecordsTheCommandThatReproducesTheRun) {
+  const auto out = path("with space");
+  const std::vector<std::string> args{"run",    fig4_toml(), "--no-render", "--set", "steps=60",
+                                      "--seed", "5",         "--out",       out};
+  const auto r = run_cli(args);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto run = nlohmann::json::parse(slurp(fs::path(out) / "run.json"));
+  std::vector<const char*> argv{"ngrc"};
+  for (const auto& a : args) argv.push_back(a.c_str());
+  EXPECT_EQ(run["command_line"],
+            ngrc::cli::shell_command_line(static_cast<int>(argv.size()), argv.data()));
+  EXPECT_NE(run["command_line"].get<std::string>().find("--out '" + out + "'"), std::string::npos)
+      << run["command_line"];
+}
+
+TEST(ShellCommandLine, QuotesOnlyWhatAShellWouldSplitOrExpand) {
+  const char* argv[] = {"/usr/bin/ngrc", "run",   "a.toml", "--set",
+                        "name=\"x y\"",  "--out", "it's",   ""};
+  EXPECT_EQ(ngrc::cli::shell_command_line(8, argv),
+            "ngrc run a.toml --set 'name=\"x y\"' --out 'it'\\''s' ''");
+}
+
+TEST_F(CliTest, SigtermStopsAReproductionAndRemovesItsTemporary) {
+  const auto out = path("r");
+  // A run far longer than the time it takes to see its temporary folder: the
+  // signal always arrives while it runs (fig7: 105 grid points x 10^4 trials).
+  std::atomic<bool> done{false};
+  std::thread killer([&] {
+    while (!done.load()) {
+      if (!temporaries_of(out).empty()) {
+        ::kill(::getpid(), SIGTERM);
+        return;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+  });
+  const auto r = run_cli({"run", std::string(NGRC_SOURCE_DIR) + "/apps/paper/figures/fig7.toml",
+                          "--no-render", "--threads", "1", "--trials", "10000", "--out", out});
+  done.store(true);
+  killer.join();
+  EXPECT_EQ(r.code, 128 + SIGTERM) << r.err;
+  EXPECT_NE(r.err.find("interrupted"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_TRUE(temporaries_of(out).empty());
 }
 
 }  // namespace
