@@ -1,0 +1,22 @@
+# An out-of-tree consumer of the installed ngrc package: it asks for the core
+# only and must build with nothing but Eigen and nlohmann-json.
+#
+#   cmake --install build/release --prefix /tmp/ngrc-prefix
+#   cmake -S tests/consumer -B /tmp/consumer -DCMAKE_PREFIX_PATH=/tmp/ngrc-prefix
+#   cmake --build /tmp/consumer && /tmp/consumer/ngrc_consumer
+#
+# .ci/run does exactly this and then checks that the link line names neither
+# TBB nor toml++.
+cmake_minimum_required(VERSION 3.22)
+project(ngrc_consumer LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+
+find_package(ngrc REQUIRED)
+if(TARGET ngrc::experiments)
+  message(FATAL_ERROR "find_package(ngrc) without COMPONENTS must give ngrc::core only")
+endif()
+
+add_executable(ngrc_consumer main.cpp)
+target_link_libraries(ngrc_consumer PRIVATE ngrc::core)
