@@ -33,7 +33,7 @@ CLI::Option* add_trials_option(CLI::App& cmd, std::optional<int>& trials, const 
             trials = static_cast<int>(number.to_integer(text, "--trials"));
           },
           help + " (" + number.describe() + ")")
-      ->check(number)
+      ->check(number.validator())
       ->type_name("N");
 }
 

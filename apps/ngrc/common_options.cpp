@@ -203,7 +203,7 @@ void TrainFlags::add(CLI::App& cmd, std::string noise_flag_name, const std::stri
                            "ridge parameter alpha, or 'auto' to pick alpha in [0, 1] minimising "
                            "the RMSE on the test points (" +
                                alpha.describe() + ")")
-                        ->check(alpha)
+                        ->check(alpha.validator())
                         ->type_name("ALPHA|auto")
                         ->default_str("0"));
 }

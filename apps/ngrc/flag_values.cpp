@@ -28,13 +28,17 @@ std::string describe_limits(const Limits& limits) {
 }  // namespace
 
 Number::Number(Kind kind, long long min, long long max, std::uint64_t umax, Limits limits)
-    : CLI::Validator(), kind_(kind), min_(min), max_(max), umax_(umax), limits_(limits) {
-  // CLI11 calls func_ with the flag's text and puts "--flag: " before a
-  // non-empty result. The check never changes the text.
-  non_modifying();
-  // (No description: CLI11 would glue it to the type name; the helpers below
-  // append it to the help text instead.)
-  operation([copy = *this](std::string& text) { return copy.check_text(text); });
+    : kind_(kind), min_(min), max_(max), umax_(umax), limits_(limits) {}
+
+CLI::Validator Number::validator() const {
+  // CLI11 calls the function with the flag's text and puts "--flag: " before
+  // a non-empty result. The check never changes the text. (No description:
+  // CLI11 would glue it to the type name; the helpers below append it to the
+  // help text instead.)
+  CLI::Validator v([copy = *this](std::string& text) { return copy.check_text(text); },
+                   std::string());
+  v.non_modifying();
+  return v;
 }
 
 Number Number::integer(long long min, long long max) {
@@ -52,7 +56,6 @@ Number Number::real(Limits limits) {
 Number Number::or_word(std::string word) const {
   Number n(kind_, min_, max_, umax_, limits_);
   n.word_ = std::move(word);
-  n.operation([copy = n](std::string& text) { return copy.check_text(text); });
   return n;
 }
 
@@ -138,7 +141,7 @@ CLI::Option* add_int(CLI::App& cmd, const std::string& name, int& target, const 
                             target = static_cast<int>(number.to_integer(text, name));
                           },
                           with_range(help, number))
-                       ->check(number);
+                       ->check(number.validator());
   if (show_default) o->default_str(std::to_string(target));
   return o;
 }
@@ -153,7 +156,7 @@ CLI::Option* add_seed(CLI::App& cmd, const std::string& name, std::uint64_t& tar
             target = number.to_unsigned(text, name);
           },
           with_range(help, number))
-      ->check(number)
+      ->check(number.validator())
       ->default_str(std::to_string(target));
 }
 
@@ -165,7 +168,7 @@ CLI::Option* add_real(CLI::App& cmd, const std::string& name, double& target, co
                             target = number.to_real(text, name);
                           },
                           with_range(help, number))
-                       ->check(number);
+                       ->check(number.validator());
   if (show_default) o->default_str(format_double(target));
   return o;
 }

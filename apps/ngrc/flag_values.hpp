@@ -32,7 +32,7 @@ namespace ngrc::cli {
 /// 64-bit integer in [0, max] (seeds), or a finite number within Limits
 /// (inclusive; kPositive reads "> 0"). Optionally one word is accepted as
 /// well ("auto").
-class Number : public CLI::Validator {
+class Number {
  public:
   [[nodiscard]] static Number integer(long long min, long long max);
   [[nodiscard]] static Number unsigned_integer(
@@ -41,6 +41,12 @@ class Number : public CLI::Validator {
   /// The same check, accepting `word` too.
   [[nodiscard]] Number or_word(std::string word) const;
 
+  /// The CLI11 validator of this check (it holds its own copy of it), for
+  /// CLI::Option::check.
+  [[nodiscard]] CLI::Validator validator() const;
+  /// Empty if `text` is accepted, else the message (without the flag name,
+  /// which CLI11 puts in front).
+  [[nodiscard]] std::string operator()(const std::string& text) const { return check_text(text); }
   /// What the flag accepts, e.g. "an integer in 1..64", "a finite number >= 0".
   [[nodiscard]] std::string describe() const;
   /// The value of accepted text; throws InputError "WHAT: message" otherwise.

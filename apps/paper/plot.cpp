@@ -404,7 +404,7 @@ std::string figure_script(std::string_view name, const ExperimentConfig& config,
   require(!levels.empty(), name, "no finite desired values");
   std::vector<std::string> level_text;
   for (double v : levels) level_text.push_back(num(v));
-  const std::string output = names[static_cast<std::size_t>(spec.outputs.front())];
+  const std::string& output = names[static_cast<std::size_t>(spec.outputs.front())];
   return script(
       "control_task", name,
       fmt::format("control of {} from {} to {}, states and control against the iteration "

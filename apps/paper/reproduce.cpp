@@ -126,7 +126,7 @@ bool run_one(const std::string& name, const ExperimentConfig& config, bool plot,
   bool cancelled = false;
   std::string script;
   // Runs, checks, writes the CSV and keeps the result in `store`.
-  auto finish = [&](auto&& r, auto& store, auto&& write) {
+  auto finish = [&](auto r, auto& store, auto&& write) {
     cancelled = r.status == ExperimentStatus::cancelled;
     if (cancelled) return;
     require_ok(name, r);
