@@ -18,5 +18,7 @@ if(TARGET ngrc::experiments)
   message(FATAL_ERROR "find_package(ngrc) without COMPONENTS must give ngrc::core only")
 endif()
 
-add_executable(ngrc_consumer main.cpp)
+# The program is the project's own example (examples/control_henon.cpp), so
+# what a user reads is what CI builds against the installed package.
+add_executable(ngrc_consumer ${CMAKE_CURRENT_SOURCE_DIR}/../../examples/control_henon.cpp)
 target_link_libraries(ngrc_consumer PRIVATE ngrc::core)
