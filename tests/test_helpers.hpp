@@ -3,8 +3,14 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
 #include <functional>
 #include <string>
+#include <string_view>
 
 #include <Eigen/Core>
 #include "ngrc/core/error.hpp"
@@ -30,3 +36,38 @@ inline void expect_input_error(const std::function<void()>& f, const std::string
     EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
   }
 }
+
+/// A scratch folder for one test, removed when it goes out of scope. Its name
+/// holds the process id and the test's full name, so the release and the
+/// sanitizer suites (and ctest -j) never share one:
+///   <TempDir>/ngrc_<prefix>_<pid>_<Suite>_<Test>
+class ScratchDir {
+ public:
+  explicit ScratchDir(std::string_view prefix) {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    std::string name = std::string("ngrc_") + std::string(prefix) + "_" +
+                       std::to_string(::getpid()) + "_" + info->test_suite_name() + "_" +
+                       info->name();
+    std::replace(name.begin(), name.end(), '/', '_');  // parameterised names hold '/'
+    path_ = std::filesystem::path(::testing::TempDir()) / name;
+    std::filesystem::remove_all(path_);
+    std::filesystem::create_directories(path_);
+  }
+  ~ScratchDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path_, ec);
+  }
+  ScratchDir(const ScratchDir&) = delete;
+  ScratchDir& operator=(const ScratchDir&) = delete;
+
+  [[nodiscard]] const std::filesystem::path& path() const { return path_; }
+  /// Writes `text` to the file `name` in the folder and returns its path.
+  std::filesystem::path write(const std::string& name, const std::string& text) const {
+    const auto p = path_ / name;
+    std::ofstream(p, std::ios::binary) << text;
+    return p;
+  }
+
+ private:
+  std::filesystem::path path_;
+};

@@ -74,16 +74,12 @@ TEST(ParseCsv, ErrorsNameSourceLineAndColumn) {
 }
 
 TEST(ReadCsv, NamesThePath) {
-  const auto dir = std::filesystem::path(testing::TempDir()) /
-                   ("ngrc_csv_test_" + std::to_string(getpid()) + "_" +
-                    testing::UnitTest::GetInstance()->current_test_info()->name());
-  std::filesystem::create_directories(dir);
-  const auto p = dir / "d.csv";
-  std::ofstream(p) << "a\n1\nq\n";
+  const ScratchDir scratch("csv_test");
+  const auto& dir = scratch.path();
+  const auto p = scratch.write("d.csv", "a\n1\nq\n");
   expect_input_error([&] { (void)ngrc::read_csv(p); }, p.string() + ":3:1: 'q'");
   expect_input_error([&] { (void)ngrc::read_csv(dir / "missing.csv"); },
                      (dir / "missing.csv").string());
-  std::filesystem::remove_all(dir);
 }
 
 TEST(CsvWriter, NumbersRoundTripAndNonFiniteIsEmpty) {

@@ -25,19 +25,11 @@ const ngrc::HenonMap kHenon({}, false);
 
 class TargetFiles : public testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::path(testing::TempDir()) /
-           ("ngrc_target_test_" + std::to_string(getpid()) + "_" +
-            testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
   fs::path write(const std::string& name, const std::string& text) {
-    const fs::path p = dir_ / name;
-    std::ofstream(p) << text;
-    return p;
+    return scratch_.write(name, text);
   }
-  fs::path dir_;
+  ScratchDir scratch_{"target_test"};
+  const fs::path& dir_ = scratch_.path();
 };
 
 // ---- DesiredTrajectory ---------------------------------------------------------------

@@ -40,18 +40,11 @@ Model henon_model() {
 // A scratch directory removed at the end of each test.
 class ModelFiles : public testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::path(testing::TempDir()) /
-           ("ngrc_model_test_" + std::to_string(getpid()) + "_" +
-            testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
   fs::path write(const std::string& name, const std::string& text) {
-    const fs::path p = dir_ / name;
-    std::ofstream(p) << text;
-    return p;
+    return scratch_.write(name, text);
   }
+  ScratchDir scratch_{"model_test"};
+  const fs::path& dir_ = scratch_.path();
   // Expects Model::load(path) to throw an InputError whose message starts
   // with the file name and contains `fragment`.
   void expect_load_error(const fs::path& p, const std::string& fragment) {
@@ -66,7 +59,6 @@ class ModelFiles : public testing::Test {
   }
   std::string good_text() const { return henon_model().to_json().dump(2); }
   nlohmann::json good_json() const { return henon_model().to_json(); }
-  fs::path dir_;
 };
 
 // ---- construction errors -----------------------------------------------------------

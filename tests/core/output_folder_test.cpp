@@ -21,14 +21,6 @@ using ngrc::OutputFolder;
 
 class OutputFolders : public testing::Test {
  protected:
-  void SetUp() override {
-    root_ = fs::path(testing::TempDir()) /
-            ("ngrc_output_folder_test_" + std::to_string(getpid()) + "_" +
-             testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(root_);
-    fs::create_directories(root_);
-  }
-  void TearDown() override { fs::remove_all(root_); }
   static void write(const fs::path& p, const std::string& text) { std::ofstream(p) << text; }
   static std::string read(const fs::path& p) {
     std::ifstream in(p);
@@ -42,7 +34,8 @@ class OutputFolders : public testing::Test {
     std::sort(names.begin(), names.end());
     return names;
   }
-  fs::path root_;
+  ScratchDir scratch_{"output_folder_test"};
+  const fs::path& root_ = scratch_.path();
 };
 
 TEST_F(OutputFolders, WritesIntoATemporaryAndCommitsAsOneUnit) {

@@ -21,18 +21,8 @@ namespace {
 
 class PlotTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::path(::testing::TempDir()) /
-           ("ngrc_plot_test_" + std::to_string(::getpid()) + "_" + info->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
-  fs::path dir_;
+  ScratchDir scratch_{"plot_test"};
+  const fs::path& dir_ = scratch_.path();
 };
 
 bool contains(const std::string& text, const std::string& needle) {

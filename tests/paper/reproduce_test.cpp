@@ -16,16 +16,6 @@
 namespace {
 namespace fs = std::filesystem;
 
-// A fresh folder per process and test, so parallel suites never collide.
-fs::path fresh_dir() {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  const fs::path dir = fs::path(::testing::TempDir()) /
-                       ("ngrc_reproduce_test_" + std::to_string(::getpid()) + "_" + info->name());
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
-
 ngrc::ReproduceOptions small(const fs::path& out, int threads) {
   ngrc::ReproduceOptions o;
   o.out = out;
@@ -53,7 +43,8 @@ bool contains(const std::string& text, const std::string& needle) {
 }
 
 TEST(Reproduce, ByteIdenticalForOneAndTwoThreads) {
-  const fs::path root = fresh_dir();
+  const ScratchDir scratch("reproduce_test");
+  const fs::path& root = scratch.path();
   const auto a = ngrc::reproduce(small(root / "one", 1));
   const auto b = ngrc::reproduce(small(root / "two", 2));
   ASSERT_EQ(a.outcome, ngrc::RunOutcome::completed);
@@ -83,7 +74,8 @@ TEST(Reproduce, ByteIdenticalForOneAndTwoThreads) {
 }
 
 TEST(Reproduce, InterruptLeavesNoOutputBehind) {
-  const fs::path root = fresh_dir();
+  const ScratchDir scratch("reproduce_test");
+  const fs::path& root = scratch.path();
   std::atomic<bool> cancel{false};
   auto options = small(root / "results", 1);
   options.cancel = &cancel;
@@ -97,7 +89,8 @@ TEST(Reproduce, InterruptLeavesNoOutputBehind) {
 }
 
 TEST(Reproduce, InterruptKeepsOldResultsAndRerunReplacesThem) {
-  const fs::path root = fresh_dir();
+  const ScratchDir scratch("reproduce_test");
+  const fs::path& root = scratch.path();
   auto options = small(root / "results", 2);
   ASSERT_EQ(ngrc::reproduce(options).outcome, ngrc::RunOutcome::completed);
   const std::string before = ngrc::read_file(root / "results" / "report.json");
@@ -114,7 +107,8 @@ TEST(Reproduce, InterruptKeepsOldResultsAndRerunReplacesThem) {
 }
 
 TEST(Reproduce, RefusesToReplaceAForeignFolder) {
-  const fs::path root = fresh_dir();
+  const ScratchDir scratch("reproduce_test");
+  const fs::path& root = scratch.path();
   fs::create_directories(root / "home");
   ngrc::write_file_atomically(root / "home" / "thesis.tex", [](std::ostream& os) { os << "x"; });
   EXPECT_THROW((void)ngrc::reproduce(small(root / "home", 1)), ngrc::InputError);
@@ -124,7 +118,8 @@ TEST(Reproduce, RefusesToReplaceAForeignFolder) {
 // Regression: a folder that merely contained a file named run.json used to
 // be taken for a results folder and replaced.
 TEST(Reproduce, RefusesAFolderWithRunJsonButNoMarker) {
-  const fs::path root = fresh_dir();
+  const ScratchDir scratch("reproduce_test");
+  const fs::path& root = scratch.path();
   fs::create_directories(root / "work");
   ngrc::write_file_atomically(root / "work" / "run.json", [](std::ostream& os) { os << "{}"; });
   ngrc::write_file_atomically(root / "work" / "notes.txt", [](std::ostream& os) { os << "mine"; });
@@ -137,7 +132,8 @@ TEST(Reproduce, RefusesAFolderWithRunJsonButNoMarker) {
 // Regression: a control task whose model cannot be trained exited 0 with an
 // empty CSV and no claims.
 TEST(Reproduce, AnExperimentThatProducesNothingIsAnError) {
-  const fs::path root = fresh_dir();
+  const ScratchDir scratch("reproduce_test");
+  const fs::path& root = scratch.path();
   ngrc::ReproduceOptions o;
   o.out = root / "results";
   o.render = false;
@@ -156,7 +152,8 @@ TEST(Reproduce, AnExperimentThatProducesNothingIsAnError) {
 // The report states what the run computed: the task's own M_train, and
 // failure counts summed from the results (no fixed conclusions).
 TEST(Reproduce, ReportStatesOnlyWhatWasComputed) {
-  const fs::path root = fresh_dir();
+  const ScratchDir scratch("reproduce_test");
+  const fs::path& root = scratch.path();
   auto options = small(root / "results", 1);
   std::get<ngrc::ControlTaskConfig>(options.experiments[1]).training.data.train_points = 12;
   const auto r = ngrc::reproduce(options);
