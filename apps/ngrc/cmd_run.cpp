@@ -13,9 +13,9 @@ namespace ngrc::cli {
 void add_run_command(CLI::App& app, Context& ctx) {
   auto* cmd = app.add_subcommand(
       "run",
-      "Run one experiment from a TOML file (see apps/paper/figures/*.toml) and write its CSV, "
-      "figure, "
-      "report.md, report.json and run.json into DIR (default ./run-<file stem>)");
+      "Run one experiment from a TOML file (kind = attractor, prediction_sweep, control_task or "
+      "noise_sweep; the paper's figures are in apps/paper/figures/*.toml) and write its CSV, "
+      "figure, report.md, report.json and run.json into DIR (default ./run-<file stem>)");
   struct Args {
     std::string file;
     std::string out;
@@ -36,7 +36,8 @@ void add_run_command(CLI::App& app, Context& ctx) {
   add_seed(*cmd, "--seed", args->seed, "overrides the file's seed")
       ->default_str("")
       ->type_name("S");
-  add_trials_option(*cmd, args->trials, "overrides the file's trials (fig3, fig7, fig8)");
+  add_trials_option(*cmd, args->trials,
+                    "overrides the file's trials (prediction_sweep and noise_sweep kinds)");
   cmd->add_option("--set", args->sets,
                   "override a setting, key=value in TOML syntax (e.g. --set k_step=0.05 --set "
                   "plant.parameters.a=1.3); repeatable")
