@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "fuzz_common.hpp"
+#include "fuzz_config.hpp"
 #include "ngrc/experiments/experiment_config.hpp"
 
 namespace {
@@ -66,18 +66,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     begin = end + 1;
   }
 
-  ngrc_fuzz::accepts([&] {
-    const std::string again = ngrc::config_to_toml(config);
-    ngrc::ExperimentConfig back;
-    try {
-      back = ngrc::parse_experiment_config(again, "round trip");
-    } catch (const ngrc::InputError& e) {
-      ngrc_fuzz::finding(std::string("config_to_toml wrote a file that does not parse: ") +
-                         e.what() + "\n" + again);
-    }
-    if (ngrc::config_to_json(back) != ngrc::config_to_json(config)) {
-      ngrc_fuzz::finding("the TOML round trip changed the configuration:\n" + again);
-    }
-  });
+  ngrc_fuzz::accepts([&] { ngrc_fuzz::check_toml_round_trip(config); });
   return 0;
 }

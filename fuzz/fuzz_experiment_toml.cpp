@@ -6,24 +6,14 @@
 // configuration (config_to_json), as `ngrc run` records the TOML it ran.
 #include <nlohmann/json.hpp>
 
-#include "fuzz_common.hpp"
+#include "fuzz_config.hpp"
 #include "ngrc/experiments/experiment_config.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string_view text = ngrc_fuzz::as_text(data, size);
   ngrc_fuzz::accepts([&] {
     const ngrc::ExperimentConfig config = ngrc::parse_experiment_config(text, "fuzz.toml");
-    const std::string again = ngrc::config_to_toml(config);
-    ngrc::ExperimentConfig back;
-    try {
-      back = ngrc::parse_experiment_config(again, "round trip");
-    } catch (const ngrc::InputError& e) {
-      ngrc_fuzz::finding(std::string("config_to_toml wrote a file that does not parse: ") +
-                         e.what() + "\n" + again);
-    }
-    if (ngrc::config_to_json(back) != ngrc::config_to_json(config)) {
-      ngrc_fuzz::finding("the TOML round trip changed the configuration:\n" + again);
-    }
+    ngrc_fuzz::check_toml_round_trip(config);
   });
   return 0;
 }

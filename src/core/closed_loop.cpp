@@ -30,10 +30,6 @@ void ControlMetrics::validate() const {
   }
 }
 
-bool is_failed_run(double rmse, const ControlMetrics& metrics) noexcept {
-  return !std::isfinite(rmse) || rmse > metrics.failure_threshold;
-}
-
 void ClosedLoopOptions::validate(const Plant& plant) const {
   if (steps < 0 || steps > kMaxRecordedSteps) {
     throw InputError(

@@ -22,6 +22,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -97,8 +98,16 @@ struct ControlMetrics {
   void validate() const;
 };
 
-/// True for a failed run: `rmse` not finite or above metrics.failure_threshold.
-[[nodiscard]] bool is_failed_run(double rmse, const ControlMetrics& metrics) noexcept;
+/// The failure rule of Sec. VI C, the one definition: a value (a run's
+/// RMSE, a trial's metric) fails when it is not finite or above `threshold`.
+[[nodiscard]] inline bool is_failure(double value, double threshold) noexcept {
+  return !std::isfinite(value) || value > threshold;
+}
+
+/// True for a failed run: is_failure(rmse, metrics.failure_threshold).
+[[nodiscard]] inline bool is_failed_run(double rmse, const ControlMetrics& metrics) noexcept {
+  return is_failure(rmse, metrics.failure_threshold);
+}
 
 struct ClosedLoopOptions {
   int steps = 150;                    ///< N: iterations 0..N are recorded

@@ -36,6 +36,7 @@
 #include <utility>
 #include <vector>
 
+#include "ngrc/core/closed_loop.hpp"  // is_failure: the failure rule
 #include "ngrc/core/enum_names.hpp"
 
 namespace ngrc {
@@ -124,11 +125,6 @@ struct Summary {
     return trials > 0 ? static_cast<double>(failures) / trials : 0.0;
   }
 };
-
-/// True if `value` counts as a failed trial: non-finite or > threshold.
-[[nodiscard]] inline bool is_failure(double value, double threshold) noexcept {
-  return !std::isfinite(value) || value > threshold;
-}
 
 /// Aggregates `values`, excluding (and counting) failures. Summation is in
 /// index order, so the result is deterministic.
