@@ -94,11 +94,13 @@ int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err)
       "line,\n128 + signal when reproduce or run is stopped by SIGINT or SIGTERM.");
   Context ctx{out, err, {}, shell_command_line(argc, argv)};
   // One line per subcommand (each defined in its cmd_<name>.cpp).
+  add_plants_command(app, ctx);
   add_orbits_command(app, ctx);
   add_train_command(app, ctx);
   add_control_command(app, ctx);
   add_reproduce_command(app, ctx);
   add_run_command(app, ctx);
+  add_forecast_command(app, ctx);
   // CLI11 would call an unknown first word "A subcommand is required".
   if (argc > 1 && argv[1][0] != '-') {
     std::string known;

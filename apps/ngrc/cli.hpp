@@ -45,10 +45,12 @@ int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err)
 // One registration function per subcommand (one file each: cmd_<name>.cpp).
 // Each adds its CLI11 subcommand to `app`; the subcommand's callback sets
 // ctx.action, which run() calls after parsing, catching ngrc::InputError.
+void add_plants_command(CLI::App& app, Context& ctx);
 void add_orbits_command(CLI::App& app, Context& ctx);
 void add_train_command(CLI::App& app, Context& ctx);
 void add_control_command(CLI::App& app, Context& ctx);
 void add_reproduce_command(CLI::App& app, Context& ctx);
 void add_run_command(CLI::App& app, Context& ctx);
+void add_forecast_command(CLI::App& app, Context& ctx);
 
 }  // namespace ngrc::cli

@@ -29,6 +29,11 @@ int run_orbits(const OrbitsFlags& flags, Context& ctx) {
   const auto plant = flags.plant.make();
   const OrbitOptions& options = flags.options;
   options.validate();  // the flags' ranges are the caps validate() checks
+  try {                // the box against the plant's state
+    options.validate(*plant);
+  } catch (const InputError& e) {
+    throw InputError(std::string("--box-lower/--box-upper: ") + e.what());
+  }
   const auto orbits = find_periodic_orbits(*plant, options);
   const auto names = plant->state_names();
 
@@ -101,6 +106,13 @@ void add_orbits_command(CLI::App& app, Context& ctx) {
   add_int(*cmd, "--starts", flags->options.starts, Number::integer(1, kMaxOrbitStarts),
           "number of Newton starting points (Halton points)")
       ->type_name("N");
+  add_reals(*cmd, "--box-lower", flags->options.box_lower, Number::real(kAny),
+            "lower corner of the Newton starting box, one value per state component (default: "
+            "the plant's region; the box is widened by half its width on each side)")
+      ->type_name("X1,X2,...");
+  add_reals(*cmd, "--box-upper", flags->options.box_upper, Number::real(kAny),
+            "upper corner of the Newton starting box (give both or neither)")
+      ->type_name("X1,X2,...");
   cmd->add_flag("--json", flags->json, "print the orbits as JSON on stdout");
   flags->plant.add(*cmd);
   cmd->callback([flags, &ctx] { ctx.action = [flags, &ctx] { return run_orbits(*flags, ctx); }; });

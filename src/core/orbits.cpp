@@ -29,6 +29,43 @@ void OrbitOptions::validate() const {
     throw InputError(fmt::format("box_margin must be finite and >= 0, got {}", box_margin));
 }
 
+void OrbitOptions::validate(const Plant& plant) const {
+  validate();
+  const auto ds = static_cast<std::size_t>(plant.state_dim());
+  if (box_lower.empty() && box_upper.empty()) return;
+  if (box_lower.size() != ds || box_upper.size() != ds) {
+    throw InputError(fmt::format(
+        "box_lower and box_upper need {} value(s) each (the state of plant '{}'), got {} and {}",
+        ds, plant.name(), box_lower.size(), box_upper.size()));
+  }
+  for (std::size_t k = 0; k < ds; ++k) {
+    if (!std::isfinite(box_lower[k]) || !std::isfinite(box_upper[k]) ||
+        !(box_lower[k] < box_upper[k])) {
+      throw InputError(fmt::format(
+          "box component {} must be finite with lower < upper, got lower {} and upper {}", k + 1,
+          box_lower[k], box_upper[k]));
+    }
+  }
+}
+
+std::pair<std::vector<double>, std::vector<double>> OrbitOptions::search_box(
+    const Plant& plant) const {
+  validate(plant);
+  std::vector<double> lo = box_lower;
+  std::vector<double> hi = box_upper;
+  if (lo.empty()) {
+    const Region region = plant.sampling_region();
+    lo = region.lower();
+    hi = region.upper();
+  }
+  for (std::size_t k = 0; k < lo.size(); ++k) {
+    const double w = hi[k] - lo[k];
+    lo[k] -= box_margin * w;
+    hi[k] += box_margin * w;
+  }
+  return {lo, hi};
+}
+
 bool PeriodicOrbit::stable() const {
   return std::all_of(multipliers.begin(), multipliers.end(),
                      [](std::complex<double> m) { return std::abs(m) < 1.0; });
@@ -103,17 +140,9 @@ struct MapEval {
 }  // namespace
 
 std::vector<PeriodicOrbit> find_periodic_orbits(const Plant& plant, const OrbitOptions& options) {
-  options.validate();
+  const auto [lo, hi] = options.search_box(plant);
   const int ds = plant.state_dim();
   const int n = options.period;
-  const Region region = plant.sampling_region();
-  std::vector<double> lo = region.lower();
-  std::vector<double> hi = region.upper();
-  for (int k = 0; k < ds; ++k) {
-    const double w = hi[static_cast<std::size_t>(k)] - lo[static_cast<std::size_t>(k)];
-    lo[static_cast<std::size_t>(k)] -= options.box_margin * w;
-    hi[static_cast<std::size_t>(k)] += options.box_margin * w;
-  }
   const std::vector<unsigned> bases = first_primes(ds);
   MapEval map(plant);
   std::vector<Eigen::VectorXd> found;  // one converged point per start, before dedup

@@ -23,8 +23,18 @@ Region Region::box(std::vector<double> lower, std::vector<double> upper) {
   return r;
 }
 
-Region Region::polygon(std::vector<Vertex> vertices) {
+Region Region::polygon(std::vector<Vertex> vertices, std::vector<double> rest_lower,
+                       std::vector<double> rest_upper) {
   if (vertices.size() < 3) throw InputError("region: a polygon needs at least 3 vertices");
+  if (rest_lower.size() != rest_upper.size()) {
+    throw InputError("region: the bounds of the components beyond the polygon differ in length");
+  }
+  for (std::size_t k = 0; k < rest_lower.size(); ++k) {
+    if (!(rest_lower[k] < rest_upper[k])) {
+      throw InputError("region: lower bound must be below the upper bound in component " +
+                       std::to_string(k + 2));
+    }
+  }
   Region r;
   r.lower_ = {vertices[0].x, vertices[0].y};
   r.upper_ = r.lower_;
@@ -34,6 +44,8 @@ Region Region::polygon(std::vector<Vertex> vertices) {
     r.upper_[0] = std::max(r.upper_[0], v.x);
     r.upper_[1] = std::max(r.upper_[1], v.y);
   }
+  r.lower_.insert(r.lower_.end(), rest_lower.begin(), rest_lower.end());
+  r.upper_.insert(r.upper_.end(), rest_upper.begin(), rest_upper.end());
   r.vertices_ = std::move(vertices);
   return r;
 }
@@ -45,6 +57,9 @@ bool Region::contains(std::span<const double> x) const {
       if (!(x[k] >= lower_[k] && x[k] <= upper_[k])) return false;
     }
     return true;
+  }
+  for (std::size_t k = 2; k < x.size(); ++k) {
+    if (!(x[k] >= lower_[k] && x[k] <= upper_[k])) return false;
   }
   // Even-odd ray casting along +x.
   const double px = x[0];

@@ -95,6 +95,57 @@ TEST(OrbitOptions, ValidateNamesTheField) {
   expect_bad([](auto& o) { o.box_margin = -0.1; }, "box_margin must be finite and >= 0");
   expect_bad([](auto& o) { o.box_margin = std::nan(""); }, "box_margin must be finite and >= 0");
   expect_bad([](auto& o) { o.box_margin = INFINITY; }, "box_margin must be finite and >= 0");
+  // The box override: both or neither, one value per state component, lower < upper.
+  expect_bad(
+      [](auto& o) {
+        o.box_lower = {0.0, 0.0};
+      },
+      "box_lower and box_upper need 2 value(s) each (the state of plant 'henon'), got 2 "
+      "and 0");
+  expect_bad(
+      [](auto& o) {
+        o.box_lower = {0.0};
+        o.box_upper = {1.0};
+      },
+      "got 1 and 1");
+  expect_bad(
+      [](auto& o) {
+        o.box_lower = {0.0, 1.0};
+        o.box_upper = {1.0, 1.0};
+      },
+      "box component 2 must be finite with lower < upper, got lower 1 and upper 1");
+  expect_bad(
+      [](auto& o) {
+        o.box_lower = {std::nan(""), 0.0};
+        o.box_upper = {1.0, 1.0};
+      },
+      "box component 1 must be finite with lower < upper, got lower nan");
+}
+
+// The box override moves the Newton starts: a small box around P_U2 with no
+// margin finds P_U2 only (with few starts), the default box finds both, and
+// the box (margin included) is what search_box() reports.
+TEST(OrbitOptions, BoxOverrideChangesWhereNewtonStarts) {
+  const ngrc::HenonMap plant({}, false);
+  ngrc::OrbitOptions o;
+  o.starts = 16;
+  EXPECT_EQ(ngrc::find_periodic_orbits(plant, o).size(), 2U);
+  const auto [dlo, dhi] = o.search_box(plant);
+  const ngrc::Region region = plant.sampling_region();
+  EXPECT_DOUBLE_EQ(dlo[0], region.lower()[0] - 0.5 * (region.upper()[0] - region.lower()[0]));
+  o.box_lower = {-1.2, -0.4};
+  o.box_upper = {-1.0, -0.3};
+  o.box_margin = 0.0;
+  const auto [lo, hi] = o.search_box(plant);
+  EXPECT_EQ(lo, o.box_lower);
+  EXPECT_EQ(hi, o.box_upper);
+  const auto near_u2 = ngrc::find_periodic_orbits(plant, o);
+  ASSERT_EQ(near_u2.size(), 1U);
+  EXPECT_NEAR(near_u2[0].points(0, 0), -1.13135447708950, 1e-12);
+  o.box_margin = 1.0;  // [-1.4, -0.8] x [-0.5, -0.2]
+  const auto [wlo, whi] = o.search_box(plant);
+  EXPECT_DOUBLE_EQ(wlo[0], -1.4);
+  EXPECT_DOUBLE_EQ(whi[1], -0.2);
 }
 
 // ---- fixed points -----------------------------------------------------------------
@@ -238,6 +289,7 @@ class RecordingContraction final : public ngrc::Plant {
     return n;
   }
   [[nodiscard]] std::vector<ngrc::PlantParameter> parameters() const override { return {}; }
+  [[nodiscard]] const ngrc::PlantInfo& info() const override { return info_; }
   void step(std::span<const double> x, std::span<const double>,
             std::span<double> next) const noexcept override {
     for (int k = 0; k < d_; ++k)
@@ -257,7 +309,31 @@ class RecordingContraction final : public ngrc::Plant {
 
  private:
   int d_;
+  ngrc::PlantInfo info_{.name = "contraction"};
 };
+
+// Every Newton start lies in the override box (margin 0), none in the
+// plant's own region [-1, 1]^2.
+TEST(OrbitSearch, StartsLieInTheOverrideBox) {
+  const RecordingContraction plant(2);
+  ngrc::OrbitOptions o;
+  o.starts = 50;
+  o.box_lower = {2.0, 3.0};
+  o.box_upper = {4.0, 5.0};
+  o.box_margin = 0.0;
+  const auto orbits = ngrc::find_periodic_orbits(plant, o);
+  ASSERT_EQ(orbits.size(), 1U);
+  int starts = 0;
+  for (const auto& p : plant.jacobian_points) {
+    if (std::abs(p[0]) < 1e-9 && std::abs(p[1]) < 1e-9) continue;  // after a Newton step
+    ++starts;
+    EXPECT_GE(p[0], 2.0);
+    EXPECT_LE(p[0], 4.0);
+    EXPECT_GE(p[1], 3.0);
+    EXPECT_LE(p[1], 5.0);
+  }
+  EXPECT_EQ(starts, 50);
+}
 
 // Regression: the Halton bases were kPrimes[k % 16], so in 17 dimensions
 // components 0 and 16 shared base 2 and every starting point had x0 == x16.

@@ -15,6 +15,7 @@
 
 #include <Eigen/Core>
 #include <complex>
+#include <utility>
 #include <vector>
 
 #include "ngrc/core/plant.hpp"
@@ -28,16 +29,26 @@ inline constexpr int kMaxOrbitStarts = 1'000'000;
 inline constexpr int kMaxOrbitIterations = 10'000;
 
 struct OrbitOptions {
-  int period = 1;            ///< n: the minimal period sought (1..kMaxOrbitPeriod)
-  int starts = 1024;         ///< Newton starting points (Halton points in the search box; one
-                             ///< prime base per state component), 1..kMaxOrbitStarts
-  double box_margin = 0.5;   ///< the sampling region's bounding box, widened by this fraction
+  int period = 1;     ///< n: the minimal period sought (1..kMaxOrbitPeriod)
+  int starts = 1024;  ///< Newton starting points (Halton points in the search box; one
+                      ///< prime base per state component), 1..kMaxOrbitStarts
+  /// The search box [box_lower_k, box_upper_k], one entry per state component;
+  /// both empty (the default): the plant's region's bounding box. Either way
+  /// the box is widened by box_margin of its width on each side.
+  std::vector<double> box_lower, box_upper;
+  double box_margin = 0.5;   ///< the search box is widened by this fraction of its width
   int max_iterations = 60;   ///< Newton iterations per start
   double tolerance = 1e-13;  ///< |F^n(x) - x| accepted as converged
   double distinct = 1e-7;    ///< points closer than this are the same
   /// Throws InputError naming the field, e.g. "starts must be in 1..1000000,
   /// got 2147483647" (callers prefix the flag or key).
   void validate() const;
+  /// validate(), and the box against the plant: box_lower and box_upper both
+  /// empty or both of size state_dim, finite, lower < upper componentwise.
+  void validate(const Plant& plant) const;
+  /// The Newton starting box [lower, upper] for `plant`, margin included.
+  [[nodiscard]] std::pair<std::vector<double>, std::vector<double>> search_box(
+      const Plant& plant) const;
 };
 
 struct PeriodicOrbit {

@@ -10,9 +10,8 @@
 
 namespace ngrc {
 
-/// A region of R^n given either as a simple polygon in two chosen state
-/// components (the other components are unconstrained and drawn from
-/// [lower, upper]) or as an axis-aligned box.
+/// A region of R^n given either as a simple polygon in state components 0 and
+/// 1 (the other components, if any, in a box) or as an axis-aligned box.
 class Region {
  public:
   struct Vertex {
@@ -23,8 +22,11 @@ class Region {
   /// An axis-aligned box [lower_k, upper_k] in every component.
   static Region box(std::vector<double> lower, std::vector<double> upper);
   /// A simple polygon (vertices in order, not closed) in state components
-  /// (0, 1) of a two-dimensional state.
-  static Region polygon(std::vector<Vertex> vertices);
+  /// (0, 1). Further components, if any, lie in the box [rest_lower_k,
+  /// rest_upper_k] (a prism), e.g. the double scroll's band |V1 - V2| <= 1 in
+  /// (V1, V2) with I in a range.
+  static Region polygon(std::vector<Vertex> vertices, std::vector<double> rest_lower = {},
+                        std::vector<double> rest_upper = {});
 
   [[nodiscard]] int dimension() const { return static_cast<int>(lower_.size()); }
   [[nodiscard]] bool is_polygon() const { return !vertices_.empty(); }

@@ -1,85 +1,67 @@
+// Henon (1976) with the paper's control gains (Eq. 16-17); see henon.hpp.
 #include "ngrc/core/plants/henon.hpp"
-
-#include <cmath>
-
-#include "ngrc/core/error.hpp"
 
 namespace ngrc {
 
-HenonMap::HenonMap(Parameters parameters, bool two_controls)
-    : p_(parameters), two_controls_(two_controls) {
-  for (const auto& [name, value, description] : this->parameters()) {
-    if (!std::isfinite(value)) {
-      throw InputError("plant " + std::string(this->name()) + ": parameter '" + name +
-                       "' must be finite");
-    }
+PlantInfo HenonMap::describe(bool two) {
+  PlantInfo i{
+      .name = two ? "henon-mimo" : "henon",
+      .summary = two ? "x' = 1 - a x^2 + y + g u1,  y' = b x + h u2"
+                     : "x' = 1 - a x^2 + y + g u,  y' = b x",
+      .reference = "Henon, Commun. Math. Phys. 50, 69 (1976); the paper, Eq. 16-17",
+      .states = {"x", "y"},
+      .controls = two ? std::vector<std::string>{"u1", "u2"} : std::vector<std::string>{"u"},
+      .control_note = two ? "u1 on x (gain g), u2 on y (gain h)" : "u on x (gain g)",
+      .parameters = {{"a", 1.4, "quadratic coefficient"},
+                     {"b", 0.3, "contraction coefficient"},
+                     {"g", 1.0, "gain of u_1 on x"}},
+      .region = henon_trapping_region()};
+  if (two) i.parameters.push_back({"h", 1.0, "gain of u_2 on y"});
+  // c, x, y, x^2, x y, y^2 contain x' (and y', linear). With one control
+  // y_i = b x_{i-1}, so two taps of x alone represent x' too (not with u2 on y).
+  i.conformance.exact = {plant_features(i, {0}), plant_features(i, {0, 1})};
+  if (!two) {
+    FeatureSpec partial = plant_features(i, {0});
+    partial.observed = {0};
+    partial.taps = 2;
+    i.conformance.exact.push_back(partial);
   }
+  return i;
 }
 
-namespace {
-HenonMap::Parameters apply_overrides(const ParameterMap& overrides, bool two_controls) {
-  HenonMap::Parameters p;
-  const std::string plant = two_controls ? "henon-mimo" : "henon";
-  for (const auto& [name, value] : overrides) {
-    if (name == "a") {
-      p.a = value;
-    } else if (name == "b") {
-      p.b = value;
-    } else if (name == "g") {
-      p.g = value;
-    } else if (name == "h" && two_controls) {
-      p.h = value;
-    } else {
-      throw InputError("plant " + plant + ": unknown parameter '" + name + "' (known: a, b, g" +
-                       (two_controls ? ", h)" : ")"));
-    }
-  }
-  return p;
+HenonMap::HenonMap(const ParameterMap& m, bool two, int)
+    : PlantBase(describe(two), m), two_controls_(two) {}
+HenonMap::HenonMap(Parameters p, bool two)
+    : HenonMap(two ? ParameterMap{{"a", p.a}, {"b", p.b}, {"g", p.g}, {"h", p.h}}
+                   : ParameterMap{{"a", p.a}, {"b", p.b}, {"g", p.g}},
+               two, 0) {}
+std::unique_ptr<Plant> HenonMap::make_mimo(const ParameterMap& m) {
+  return std::unique_ptr<Plant>(new HenonMap(m, true, 0));
 }
-}  // namespace
-
-std::unique_ptr<Plant> HenonMap::make(const ParameterMap& overrides) {
-  return std::make_unique<HenonMap>(apply_overrides(overrides, false), false);
-}
-
-std::unique_ptr<Plant> HenonMap::make_mimo(const ParameterMap& overrides) {
-  return std::make_unique<HenonMap>(apply_overrides(overrides, true), true);
-}
-
-std::string_view HenonMap::name() const {
-  return two_controls_ ? "henon-mimo" : "henon";
-}
-
-std::vector<PlantParameter> HenonMap::parameters() const {
-  std::vector<PlantParameter> out{
-      {"a", p_.a, "quadratic coefficient"},
-      {"b", p_.b, "contraction coefficient"},
-      {"g", p_.g, "gain of u_1 on x"},
-  };
-  if (two_controls_) out.push_back({"h", p_.h, "gain of u_2 on y"});
-  return out;
+HenonMap::Parameters HenonMap::values() const {
+  return {parameter(0), parameter(1), parameter(2), two_controls_ ? parameter(3) : 1.0};
 }
 
 void HenonMap::step(std::span<const double> x, std::span<const double> u,
                     std::span<double> next) const noexcept {
   const double xi = x[0];
   const double yi = x[1];
-  next[0] = 1.0 - p_.a * xi * xi + yi + p_.g * u[0];
-  next[1] = p_.b * xi + (two_controls_ ? p_.h * u[1] : 0.0);
+  next[0] = 1.0 - parameter(0) * xi * xi + yi + parameter(2) * u[0];
+  next[1] = parameter(1) * xi + (two_controls_ ? parameter(3) * u[1] : 0.0);
 }
 
 void HenonMap::jacobian(std::span<const double> x, std::span<const double> /*u*/,
                         std::span<double> d_state, std::span<double> d_control) const {
   // Column-major: d_state = [[-2 a x, 1], [b, 0]].
-  d_state[0] = -2.0 * p_.a * x[0];
-  d_state[1] = p_.b;
+  d_state[0] = -2.0 * parameter(0) * x[0];
+  d_state[1] = parameter(1);
   d_state[2] = 1.0;
   d_state[3] = 0.0;
-  d_control[0] = p_.g;
+  d_control[0] = parameter(2);
   d_control[1] = 0.0;
   if (two_controls_) {
     d_control[2] = 0.0;
-    d_control[3] = p_.h;
+    d_control[3] = parameter(3);
   }
 }
 
@@ -87,8 +69,9 @@ Region henon_trapping_region() {
   return Region::polygon({{-1.33, 0.42}, {1.32, 0.133}, {1.245, -0.14}, {-1.06, -0.5}});
 }
 
-Region HenonMap::sampling_region() const {
-  return henon_trapping_region();
-}
-
 }  // namespace ngrc
+
+NGRC_BUILTIN_PLANTS(henon) {
+  ngrc::register_plant<ngrc::HenonMap>();
+  ngrc::register_plant(ngrc::HenonMap::describe(true), &ngrc::HenonMap::make_mimo);
+}

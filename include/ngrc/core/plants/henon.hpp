@@ -4,7 +4,8 @@
 //     y[i+1] = b x[i]                        + d_y[i]
 //
 // and its two-input variant "henon-mimo", in which a second control acts on
-// y:  y[i+1] = b x[i] + h u_2[i] + d_y[i].
+// y:  y[i+1] = b x[i] + h u_2[i] + d_y[i]. The class is public so that tests
+// and examples can build the paper's plant directly.
 #pragma once
 
 #include <memory>
@@ -13,7 +14,7 @@
 
 namespace ngrc {
 
-class HenonMap final : public Plant {
+class HenonMap final : public PlantBase<HenonMap> {
  public:
   struct Parameters {
     double a = 1.4;  ///< quadratic coefficient (Henon's chaotic value)
@@ -22,37 +23,33 @@ class HenonMap final : public Plant {
     double h = 1.0;  ///< gain of the control u_2 on y (henon-mimo only)
   };
 
+  /// "henon" (or "henon-mimo" when `two_controls`): names a, b, g (, h), the
+  /// region (Henon's trapping quadrilateral) and the conformance declaration.
+  [[nodiscard]] static PlantInfo describe(bool two_controls = false);
+  /// "henon" with parameter overrides.
+  explicit HenonMap(const ParameterMap& overrides = {}) : HenonMap(overrides, false, 0) {}
   /// `two_controls` selects the MIMO variant (u in R^2).
   HenonMap(Parameters parameters, bool two_controls);
-  static std::unique_ptr<Plant> make(const ParameterMap& overrides);
-  static std::unique_ptr<Plant> make_mimo(const ParameterMap& overrides);
+  /// "henon-mimo" with parameter overrides.
+  [[nodiscard]] static std::unique_ptr<Plant> make_mimo(const ParameterMap& overrides);
 
-  [[nodiscard]] std::unique_ptr<Plant> clone() const override {
-    return std::make_unique<HenonMap>(*this);
-  }
-  [[nodiscard]] std::string_view name() const override;
-  [[nodiscard]] int state_dim() const override { return 2; }
-  [[nodiscard]] int control_dim() const override { return two_controls_ ? 2 : 1; }
-  [[nodiscard]] std::vector<std::string> state_names() const override { return {"x", "y"}; }
-  [[nodiscard]] std::vector<PlantParameter> parameters() const override;
   void step(std::span<const double> x, std::span<const double> u,
             std::span<double> next) const noexcept override;
+  /// Analytic: dF/dX = [[-2 a x, 1], [b, 0]], dF/du = diag(g, h).
   void jacobian(std::span<const double> x, std::span<const double> u, std::span<double> d_state,
                 std::span<double> d_control) const override;
-  /// Henon's trapping quadrilateral for a = 1.4, b = 0.3, with vertices
-  /// (-1.33, 0.42), (1.32, 0.133), (1.245, -0.14), (-1.06, -0.5) (Henon 1976,
-  /// Fig. 3). For other (a, b) it is no longer guaranteed to trap orbits and
-  /// is used only as the region from which initial conditions are drawn.
-  [[nodiscard]] Region sampling_region() const override;
 
-  [[nodiscard]] const Parameters& values() const { return p_; }
+  [[nodiscard]] Parameters values() const;
 
  private:
-  Parameters p_;
+  HenonMap(const ParameterMap& overrides, bool two_controls, int /*tag*/);
   bool two_controls_;
 };
 
-/// Henon's trapping region (see HenonMap::sampling_region).
+/// Henon's trapping quadrilateral for a = 1.4, b = 0.3, with vertices
+/// (-1.33, 0.42), (1.32, 0.133), (1.245, -0.14), (-1.06, -0.5) (Henon 1976,
+/// Fig. 3). For other (a, b) it is no longer guaranteed to trap orbits and
+/// is used only as the region from which initial conditions are drawn.
 [[nodiscard]] Region henon_trapping_region();
 
 }  // namespace ngrc
