@@ -36,6 +36,8 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(tomlplusplus REQUIRED)
 find_package(TBB REQUIRED)
 find_package(CLI11 REQUIRED)
+# Plants and features from equations (ngrc::core, linked privately).
+find_package(muparser REQUIRED)
 
 # The git hash is recorded in every run.json; it is resolved at configure time.
 execute_process(COMMAND git rev-parse --short=12 HEAD

@@ -138,3 +138,36 @@ BENCHMARK(BM_SelectAlpha);
 }  // namespace
 
 BENCHMARK_MAIN();
+
+// ---- Plant steps: the compiled Henon map against Henon given as equations --
+// (issue 7: a step of an expression plant costs at most 3x the compiled one).
+// The state is fed back, so each step waits for the last, as in a simulation.
+
+namespace {
+void plant_steps(benchmark::State& state, const ngrc::Plant& plant) {
+  double x[2] = {0.1, 0.2};
+  double next[2];
+  const double u[1] = {0.0};
+  for (auto _ : state) {
+    plant.step(x, u, next);
+    x[0] = next[0];
+    x[1] = next[1];
+    benchmark::DoNotOptimize(x);
+  }
+}
+}  // namespace
+
+static void BM_HenonPlantStep(benchmark::State& state) {
+  const auto plant = ngrc::make_plant("henon");
+  plant_steps(state, *plant);
+}
+BENCHMARK(BM_HenonPlantStep);
+
+static void BM_ExpressionPlantStep(benchmark::State& state) {
+  ngrc::PlantSpec spec;
+  spec.equations = {"x = 1 - a*x^2 + y + u", "y = b*x"};
+  spec.parameters = {{"a", 1.4}, {"b", 0.3}};
+  const auto plant = ngrc::make_plant(spec);
+  plant_steps(state, *plant);
+}
+BENCHMARK(BM_ExpressionPlantStep);

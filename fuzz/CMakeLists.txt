@@ -24,6 +24,8 @@ endforeach()
 # Each harness links the layer it fuzzes.
 target_link_libraries(fuzz_model PRIVATE ngrc::core)
 target_link_libraries(fuzz_csv PRIVATE ngrc::core)
+# The expression harness compares with muparser's own Parser::Eval.
+target_link_libraries(fuzz_expression PRIVATE ngrc::core muparser::muparser)
 target_link_libraries(fuzz_experiment_toml PRIVATE ngrc::experiments)
 target_link_libraries(fuzz_experiment_set PRIVATE ngrc::experiments)
 # The CLI's number validator is compiled in from apps/ngrc (the CLI library

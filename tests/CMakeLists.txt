@@ -20,3 +20,6 @@ ngrc_add_tests(core ngrc::core)
 ngrc_add_tests(experiments ngrc::experiments)
 ngrc_add_tests(paper ngrc_paper)
 ngrc_add_tests(cli ngrc_cli)
+
+# The expression test compares the evaluator with muparser's own Parser::Eval.
+target_link_libraries(expression_test PRIVATE muparser::muparser)
