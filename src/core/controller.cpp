@@ -11,6 +11,12 @@ namespace ngrc {
 Controller::Controller(Model model, Eigen::MatrixXd gain, ControllerOptions options)
     : model_(std::move(model)), k_(std::move(gain)) {
   const int d_out = model_.spec().output_dim();
+  if (model_.spec().control_dim == 0) {
+    throw InputError(
+        "the model has no control inputs (control_dim 0): it forecasts, it cannot control; "
+        "train it with the plant's controls");
+  }
+  increment_ = model_.spec().increment;
   if (k_.rows() != d_out || k_.cols() != d_out) {
     throw InputError(fmt::format("gain K must be {0} x {0} for {0} output(s), got {1} x {2}", d_out,
                                  k_.rows(), k_.cols()));
@@ -45,7 +51,9 @@ void Controller::compute(std::span<const double> state_features, std::span<const
   model_.predict_free(state_features, f_hat_);
   const Eigen::Index d_out = k_.rows();
   if (d_out == 1 && pinv_.rows() == 1) {  // the paper's single-input, single-output case
-    u[0] = pinv_(0, 0) * (y_des_next[0] - f_hat_[0] + k_(0, 0) * (y[0] - y_des[0]));
+    const double ke = k_(0, 0) * (y[0] - y_des[0]);
+    u[0] = increment_ ? pinv_(0, 0) * (y_des_next[0] - y[0] - f_hat_[0] + ke)
+                      : pinv_(0, 0) * (y_des_next[0] - f_hat_[0] + ke);
     return;
   }
   for (Eigen::Index r = 0; r < d_out; ++r) {
@@ -53,8 +61,9 @@ void Controller::compute(std::span<const double> state_features, std::span<const
     for (Eigen::Index c = 0; c < d_out; ++c) {
       ke += k_(r, c) * (y[static_cast<std::size_t>(c)] - y_des[static_cast<std::size_t>(c)]);
     }
-    residual_[static_cast<std::size_t>(r)] =
-        y_des_next[static_cast<std::size_t>(r)] - f_hat_[static_cast<std::size_t>(r)] + ke;
+    const auto rr = static_cast<std::size_t>(r);
+    residual_[rr] =
+        increment_ ? y_des_next[rr] - y[rr] - f_hat_[rr] + ke : y_des_next[rr] - f_hat_[rr] + ke;
   }
   for (Eigen::Index k = 0; k < pinv_.rows(); ++k) {
     double acc = 0.0;

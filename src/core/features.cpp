@@ -40,12 +40,38 @@ std::string join_ints(const std::vector<int>& v) {
   return s + "]";
 }
 
+std::string join_names(const std::vector<std::string>& v) {
+  std::string s;
+  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + v[i];
+  return s;
+}
+
+// The name of state component `comp` ("X<comp>" when it has none).
+std::string component_name(const std::vector<std::string>& names, int comp) {
+  return comp < static_cast<int>(names.size()) ? names[static_cast<std::size_t>(comp)]
+                                               : "X" + std::to_string(comp);
+}
+
 }  // namespace
 
 void FeatureSpec::validate() const {
   auto fail = [](const std::string& msg) { throw InputError("features: " + msg); };
   if (state_dim < 1) fail("state_dim must be >= 1, got " + std::to_string(state_dim));
-  if (control_dim < 1) fail("control_dim must be >= 1, got " + std::to_string(control_dim));
+  if (control_dim < 0) fail("control_dim must be >= 0, got " + std::to_string(control_dim));
+  if (!state_names.empty()) {
+    if (static_cast<int>(state_names.size()) != state_dim) {
+      fail("state_names [" + join_names(state_names) + "] has " +
+           std::to_string(state_names.size()) + " names for state dimension " +
+           std::to_string(state_dim));
+    }
+    std::set<std::string> names;
+    for (const auto& name : state_names) {
+      if (name.empty()) fail("state_names [" + join_names(state_names) + "] has an empty name");
+      if (!names.insert(name).second) {
+        fail("state_names [" + join_names(state_names) + "] repeats '" + name + "'");
+      }
+    }
+  }
   auto check_indices = [&](const std::vector<int>& v, const char* field) {
     if (v.empty()) fail(std::string(field) + " must not be empty");
     std::set<int> seen;
@@ -80,13 +106,55 @@ void FeatureSpec::validate() const {
          " need a delay line longer than 1000000 observations");
   }
   const double lin = static_cast<double>(taps) * static_cast<double>(observed.size());
-  double features = control_dim + (constant ? 1.0 : 0.0) + lin;
+  double features = control_dim + (constant ? 1.0 : 0.0) + lin +
+                    static_cast<double>(terms.size()) * static_cast<double>(taps);
   for (int p : orders) {
     double count = 1.0;
     for (int i = 1; i <= p; ++i) count = count * (lin - 1.0 + i) / i;
     features += count;
   }
   if (features > kMaxFeatures) fail("the feature vector would have more than 100000 entries");
+  (void)compile_terms(*this, "features: term");
+}
+
+std::vector<std::string> FeatureSpec::observed_names() const {
+  std::vector<std::string> names;
+  for (int comp : observed) names.push_back(component_name(state_names, comp));
+  return names;
+}
+
+std::vector<Expression> compile_terms(const FeatureSpec& spec, std::string_view what) {
+  std::vector<Expression> compiled;
+  if (spec.terms.empty()) return compiled;
+  const std::vector<std::string> variables = spec.observed_names();
+  const std::string observed = "(observed: " + join_names(variables) + ")";
+  std::set<std::string> seen;
+  for (const std::string& text : spec.terms) {
+    const std::string label = std::string(what) + " '" + text + "'";
+    if (static_cast<int>(spec.state_names.size()) != spec.state_dim) {
+      throw InputError(label + ": user terms need the names of the state components (the plant's)");
+    }
+    if (text.find_first_not_of(" \t") == std::string::npos) throw InputError(label + ": is empty");
+    if (!seen.insert(text).second) throw InputError(label + ": is given twice");
+    try {
+      compiled.emplace_back(text, variables, ParameterMap{}, label);
+    } catch (const InputError& e) {
+      // The variables of a term are the observed components: say so.
+      std::string message = e.what();
+      const std::string generic = "(variables: " + join_names(variables) + ")";
+      if (const auto at = message.find(generic); at != std::string::npos) {
+        message.replace(at, generic.size(), observed);
+      }
+      throw InputError(message);
+    }
+    bool uses_any = false;
+    for (std::size_t slot = 0; slot < variables.size(); ++slot) {
+      uses_any = uses_any || compiled.back().uses(static_cast<int>(slot));
+    }
+    // A term of no observed component is a constant: collinear with c.
+    if (!uses_any) throw InputError(label + ": names no observed component " + observed);
+  }
+  return compiled;
 }
 
 int FeatureSpec::nonlinear_dim() const {
@@ -97,7 +165,7 @@ int FeatureSpec::nonlinear_dim() const {
 }
 
 std::vector<std::string> FeatureSpec::feature_names(
-    const std::vector<std::string>& state_names) const {
+    const std::vector<std::string>& names_in) const {
   std::vector<std::string> names;
   if (control_dim == 1) {
     names.emplace_back("u");
@@ -108,9 +176,7 @@ std::vector<std::string> FeatureSpec::feature_names(
   std::vector<std::string> lin;
   for (int j = 0; j < taps; ++j) {
     for (int comp : observed) {
-      std::string base = comp < static_cast<int>(state_names.size())
-                             ? state_names[static_cast<std::size_t>(comp)]
-                             : "X" + std::to_string(comp);
+      std::string base = component_name(names_in, comp);
       if (j > 0) base += "[-" + std::to_string(j * skip) + "]";
       lin.push_back(base);
     }
@@ -131,6 +197,11 @@ std::vector<std::string> FeatureSpec::feature_names(
       names.push_back(name);
     });
   }
+  for (const std::string& term : terms) {
+    for (int j = 0; j < taps; ++j) {
+      names.push_back(j == 0 ? term : term + "[-" + std::to_string(j * skip) + "]");
+    }
+  }
   return names;
 }
 
@@ -143,7 +214,10 @@ void to_json(nlohmann::json& j, const FeatureSpec& spec) {
                      {"skip", spec.skip},
                      {"orders", spec.orders},
                      {"constant", spec.constant},
-                     {"constant_value", spec.constant_value}};
+                     {"constant_value", spec.constant_value},
+                     {"state_names", spec.state_names},
+                     {"terms", spec.terms},
+                     {"increment", spec.increment}};
 }
 
 FeatureSpec feature_spec_from_json(const nlohmann::json& j, const std::string& where) {
@@ -153,7 +227,7 @@ FeatureSpec feature_spec_from_json(const nlohmann::json& j, const std::string& w
   }
   check_keys(j,
              {"state_dim", "control_dim", "observed", "outputs", "taps", "skip", "orders",
-              "constant", "constant_value"},
+              "constant", "constant_value", "state_names", "terms", "increment"},
              where, "features");
   auto at = [&](const char* key) -> const nlohmann::json& {
     if (!j.contains(key)) throw InputError(where + ": missing key 'features." + key + "'");
@@ -165,7 +239,7 @@ FeatureSpec feature_spec_from_json(const nlohmann::json& j, const std::string& w
   spec.state_dim =
       static_cast<int>(get_integer(at("state_dim"), 1, kIntMax, where, name("state_dim")));
   spec.control_dim =
-      static_cast<int>(get_integer(at("control_dim"), 1, kIntMax, where, name("control_dim")));
+      static_cast<int>(get_integer(at("control_dim"), 0, kIntMax, where, name("control_dim")));
   spec.observed = get_int_list(at("observed"), 0, kIntMax, where, name("observed"));
   spec.outputs = get_int_list(at("outputs"), 0, kIntMax, where, name("outputs"));
   spec.taps = static_cast<int>(get_integer(at("taps"), 1, kIntMax, where, name("taps")));
@@ -173,6 +247,12 @@ FeatureSpec feature_spec_from_json(const nlohmann::json& j, const std::string& w
   spec.orders = get_int_list(at("orders"), 2, kMaxMonomialOrder, where, name("orders"));
   spec.constant = get_bool(at("constant"), where, name("constant"));
   spec.constant_value = get_double(at("constant_value"), where, name("constant_value"));
+  // Added in model version 2; a version-1 spec has none of them.
+  if (j.contains("state_names")) {
+    spec.state_names = get_string_list(j["state_names"], where, name("state_names"));
+  }
+  if (j.contains("terms")) spec.terms = get_string_list(j["terms"], where, name("terms"));
+  if (j.contains("increment")) spec.increment = get_bool(j["increment"], where, name("increment"));
   try {
     spec.validate();
   } catch (const InputError& e) {
@@ -191,6 +271,7 @@ FeatureBuilder::FeatureBuilder(const FeatureSpec& spec) : spec_(spec) {
     });
   }
   quadratic_only_ = spec_.orders == std::vector<int>{2};
+  terms_ = compile_terms(spec_, "features: term");
 }
 
 void FeatureBuilder::state_features(std::span<const double> lin,
@@ -206,13 +287,22 @@ void FeatureBuilder::state_features(std::span<const double> lin,
   if (quadratic_only_) {
     // The paper's case: every monomial is lin[a] * lin[b].
     for (std::size_t m = 0; m < monomials; ++m) o[m] = in[idx[2 * m]] * in[idx[2 * m + 1]];
-    return;
+  } else {
+    const int* off = offset_.data();
+    for (std::size_t m = 0; m < monomials; ++m) {
+      double prod = in[idx[off[m]]];
+      for (int q = off[m] + 1; q < off[m + 1]; ++q) prod *= in[idx[q]];
+      o[m] = prod;
+    }
   }
-  const int* off = offset_.data();
-  for (std::size_t m = 0; m < monomials; ++m) {
-    double prod = in[idx[off[m]]];
-    for (int q = off[m] + 1; q < off[m + 1]; ++q) prod *= in[idx[q]];
-    o[m] = prod;
+  if (terms_.empty()) return;
+  o += monomials;
+  // Tap j of lin holds the observation X_{i-js} in observed order: the slots
+  // of every term. Term-major, then taps.
+  const std::size_t n_obs = spec_.observed.size();
+  const auto taps = static_cast<std::size_t>(spec_.taps);
+  for (const Expression& term : terms_) {
+    for (std::size_t j = 0; j < taps; ++j) *o++ = term(in + j * n_obs);
   }
 }
 

@@ -257,4 +257,17 @@ std::vector<double> get_double_list(const nlohmann::json& v, const std::string& 
   return out;
 }
 
+std::vector<std::string> get_string_list(const nlohmann::json& v, const std::string& where,
+                                         const std::string& name) {
+  if (!v.is_array()) {
+    throw InputError(
+        fmt::format("{}: key '{}' must be an array of strings, got {}", where, name, brief(v)));
+  }
+  std::vector<std::string> out;
+  for (std::size_t k = 0; k < v.size(); ++k) {
+    out.push_back(get_string(v[k], where, fmt::format("{}[{}]", name, k)));
+  }
+  return out;
+}
+
 }  // namespace ngrc::json_read

@@ -54,5 +54,8 @@ void check_keys(const nlohmann::json& object, std::initializer_list<std::string_
                                             const std::string& where, const std::string& name);
 [[nodiscard]] std::vector<double> get_double_list(const nlohmann::json& v, const std::string& where,
                                                   const std::string& name);
+[[nodiscard]] std::vector<std::string> get_string_list(const nlohmann::json& v,
+                                                       const std::string& where,
+                                                       const std::string& name);
 
 }  // namespace ngrc::json_read

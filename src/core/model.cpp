@@ -12,7 +12,10 @@
 namespace ngrc {
 
 namespace {
-constexpr int kModelVersion = 1;
+// Version 2 added features.state_names, features.terms, features.increment
+// and training.plant_equations / plant_continuous_time; version 1 files are
+// read with their defaults (no terms, the direct form).
+constexpr int kModelVersion = 2;
 constexpr const char* kModelFormat = "ngrc-model";
 }  // namespace
 
@@ -72,6 +75,15 @@ void Model::predict(std::span<const double> state_features, std::span<const doub
   }
 }
 
+void Model::predict_next(std::span<const double> state_features, std::span<const double> u,
+                         std::span<const double> y, std::span<double> out) const noexcept {
+  predict(state_features, u, out);
+  if (!spec_.increment) return;
+  for (Eigen::Index r = 0; r < w_.rows(); ++r) {
+    out[static_cast<std::size_t>(r)] += y[static_cast<std::size_t>(r)];
+  }
+}
+
 Model Model::perturbed(double sigma, Rng& rng, bool perturb_control_weights) const {
   if (!std::isfinite(sigma) || sigma < 0.0) {
     throw InputError(fmt::format("model error: sigma must be finite and >= 0, got {}", sigma));
@@ -87,16 +99,32 @@ Model Model::perturbed(double sigma, Rng& rng, bool perturb_control_weights) con
 }
 
 void Model::check_compatible(const Plant& plant) const {
-  if (spec_.state_dim != plant.state_dim() || spec_.control_dim != plant.control_dim()) {
+  if (spec_.state_dim != plant.state_dim() ||
+      (spec_.control_dim != plant.control_dim() && spec_.control_dim != 0)) {
     throw InputError(fmt::format(
         "model features are for state_dim {} and control_dim {}, but plant '{}' has {} and {}",
         spec_.state_dim, spec_.control_dim, plant.name(), plant.state_dim(), plant.control_dim()));
   }
-  if (!info_.plant.empty() && info_.plant != plant.name()) {
+  if (!info_.plant.name.empty() && info_.plant.name != plant.name()) {
     throw InputError(
-        fmt::format("model was trained on plant '{}', not '{}'", info_.plant, plant.name()));
+        fmt::format("model was trained on plant '{}', not '{}'", info_.plant.name, plant.name()));
   }
-  const auto expected = spec_.feature_names(plant.state_names());
+  if (!info_.plant.equations.empty()) {
+    const PlantSpec given = plant.spec();
+    if (given.equations != info_.plant.equations ||
+        given.continuous_time != info_.plant.continuous_time) {
+      throw InputError(fmt::format("model was trained on the {} [{}], not on plant '{}'",
+                                   info_.plant.continuous_time ? "flow" : "map",
+                                   fmt::join(info_.plant.equations, "; "), plant.name()));
+    }
+  }
+  const auto plant_names = plant.state_names();
+  if (!spec_.state_names.empty() && spec_.state_names != plant_names) {
+    throw InputError(fmt::format("model was trained on states [{}], plant '{}' has [{}]",
+                                 fmt::join(spec_.state_names, ", "), plant.name(),
+                                 fmt::join(plant_names, ", ")));
+  }
+  const auto expected = spec_.feature_names(plant_names);
   if (expected != names_) {
     throw InputError(fmt::format("model feature names [{}] do not match the plant's [{}]",
                                  fmt::join(names_, ", "), fmt::join(expected, ", ")));
@@ -111,8 +139,8 @@ nlohmann::json Model::to_json() const {
     weights.push_back(row);
   }
   nlohmann::json training{
-      {"plant", info_.plant},
-      {"plant_parameters", info_.plant_parameters},
+      {"plant", info_.plant.name},
+      {"plant_parameters", info_.plant.parameters},
       {"seed", info_.seed},
       {"train_points", info_.train_points},
       {"test_points", info_.test_points},
@@ -125,6 +153,15 @@ nlohmann::json Model::to_json() const {
       {"train_rmse", info_.train_rmse},
       {"test_rmse", info_.test_rmse ? nlohmann::json(*info_.test_rmse) : nlohmann::json(nullptr)},
       {"restarts", info_.restarts}};
+  if (!info_.plant.equations.empty()) {
+    training["plant_equations"] = info_.plant.equations;
+    training["plant_continuous_time"] = info_.plant.continuous_time;
+  }
+  // Optional keys; an infinite NRMSE (a target of zero spread) is null.
+  for (const auto& [key, value] :
+       {std::pair{"train_nrmse", &info_.train_nrmse}, std::pair{"test_nrmse", &info_.test_nrmse}}) {
+    if (*value) training[key] = std::isfinite(**value) ? nlohmann::json(**value) : nullptr;
+  }
   nlohmann::json features;
   ngrc::to_json(features, spec_);
   return {{"format", kModelFormat},  {"version", kModelVersion}, {"features", features},
@@ -143,8 +180,9 @@ Model Model::from_json(const nlohmann::json& j, const std::string& where) {
   if (!j["format"].is_string() || j["format"].get<std::string>() != kModelFormat) {
     fail("key 'format' must be \"ngrc-model\", got " + brief(j["format"]));
   }
-  if (!j["version"].is_number_integer() || j["version"] != kModelVersion) {
-    fail("unsupported model version " + brief(j["version"]) + " (this build reads version 1)");
+  if (!j["version"].is_number_integer() || !(j["version"] == 1 || j["version"] == kModelVersion)) {
+    fail("unsupported model version " + brief(j["version"]) +
+         " (this build reads versions 1 and 2)");
   }
   FeatureSpec spec = feature_spec_from_json(j["features"], where);
   const auto& nj = j["feature_names"];
@@ -174,21 +212,29 @@ Model Model::from_json(const nlohmann::json& j, const std::string& where) {
   if (j.contains("training")) {
     const auto& t = j["training"];
     if (!t.is_object()) fail("key 'training' must be an object, got " + brief(t));
-    check_keys(t,
-               {"plant", "plant_parameters", "seed", "train_points", "test_points", "sigma_u",
-                "noise_sigma", "alpha", "alpha_mode", "rank", "condition_number", "train_rmse",
-                "test_rmse", "restarts"},
-               where, "training");
+    check_keys(
+        t,
+        {"plant", "plant_parameters", "plant_equations", "plant_continuous_time", "seed",
+         "train_points", "test_points", "sigma_u", "noise_sigma", "alpha", "alpha_mode", "rank",
+         "condition_number", "train_rmse", "test_rmse", "restarts", "train_nrmse", "test_nrmse"},
+        where, "training");
     constexpr long long kIntMax = std::numeric_limits<int>::max();
     auto has = [&](const char* key) { return t.contains(key); };
     auto name = [](const char* key) { return std::string("training.") + key; };
-    if (has("plant")) info.plant = get_string(t["plant"], where, name("plant"));
+    if (has("plant")) info.plant.name = get_string(t["plant"], where, name("plant"));
+    if (has("plant_equations")) {
+      info.plant.equations = get_string_list(t["plant_equations"], where, name("plant_equations"));
+    }
+    if (has("plant_continuous_time")) {
+      info.plant.continuous_time =
+          get_bool(t["plant_continuous_time"], where, name("plant_continuous_time"));
+    }
     if (has("plant_parameters")) {
       const auto& p = t["plant_parameters"];
       if (!p.is_object())
         fail("key 'training.plant_parameters' must be an object, got " + brief(p));
       for (const auto& [k, v] : p.items()) {
-        info.plant_parameters[k] = get_double(v, where, "training.plant_parameters." + k);
+        info.plant.parameters[k] = get_double(v, where, "training.plant_parameters." + k);
       }
     }
     if (has("seed")) info.seed = get_unsigned(t["seed"], where, name("seed"));
@@ -221,6 +267,13 @@ Model Model::from_json(const nlohmann::json& j, const std::string& where) {
     if (has("train_rmse")) info.train_rmse = get_double(t["train_rmse"], where, name("train_rmse"));
     if (has("test_rmse") && !t["test_rmse"].is_null()) {
       info.test_rmse = get_double(t["test_rmse"], where, name("test_rmse"));
+    }
+    for (const auto& [key, field] :
+         {std::pair{"train_nrmse", &info.train_nrmse}, std::pair{"test_nrmse", &info.test_nrmse}}) {
+      if (has(key)) {
+        *field = t[key].is_null() ? std::numeric_limits<double>::infinity()
+                                  : get_double(t[key], where, name(key));
+      }
     }
   }
   try {

@@ -6,6 +6,8 @@
 #include <array>
 #include <cmath>
 
+#include "ngrc/core/closed_loop.hpp"
+#include "ngrc/core/desired_trajectory.hpp"
 #include "ngrc/core/error.hpp"
 #include "ngrc/core/model.hpp"
 #include "ngrc/core/plants/henon.hpp"
@@ -169,6 +171,82 @@ TEST(Controller, FewerOutputsThanControlsIsMinimumNorm) {
   c.compute(o_x, zero, zero, des_next, u);
   EXPECT_NEAR(u[0], 1.5, 1e-15);
   EXPECT_NEAR(u[1], 1.5, 1e-15);
+}
+
+// ---- autonomous and increment models (issue 7) ------------------------------------
+
+TEST(ControllerErrors, AnAutonomousModelIsRefused) {
+  FeatureSpec spec;
+  spec.control_dim = 0;
+  const Model m = make_model(spec, Eigen::MatrixXd::Ones(1, spec.total_dim()));
+  expect_input_error([&] { Controller c(m, Eigen::MatrixXd::Zero(1, 1)); },
+                     "the model has no control inputs (control_dim 0)");
+}
+
+TEST(Controller, IncrementLawSubtractsTheCurrentOutput) {
+  // The model predicts dY: Y_hat[i+1] = Y_i + F_hat + W_u u, so
+  // u = W_u^+ [Y_des,i+1 - Y_i - F_hat + K e_i].
+  FeatureSpec spec;
+  spec.increment = true;
+  Eigen::RowVectorXd w(7);
+  w << 2.0, 0.5, -1.0, 3.0, 0.25, 0.0, 1.0;
+  const Model m = make_model(spec, w);
+  Controller c(m, Eigen::MatrixXd::Constant(1, 1, 0.7));
+  const double x = 0.3;
+  const double y = -0.2;
+  const std::array<double, 6> o_x{1.0, x, y, x * x, x * y, y * y};
+  const double f_hat = 0.5 - 1.0 * x + 3.0 * y + 0.25 * x * x + 1.0 * y * y;
+  const std::array<double, 1> y_now{x};
+  const std::array<double, 1> des{0.1};
+  const std::array<double, 1> des_next{-0.4};
+  std::array<double, 1> u{};
+  c.compute(o_x, y_now, des, des_next, u);
+  EXPECT_NEAR(u[0], (-0.4 - x - f_hat + 0.7 * (x - 0.1)) / 2.0, 1e-15);
+  // predict_next adds Y_i back: the model lands on Y_des,i+1 + K e_i.
+  std::array<double, 1> y_hat{};
+  m.predict_next(o_x, u, y_now, y_hat);
+  EXPECT_NEAR(y_hat[0], -0.4 + 0.7 * (x - 0.1), 1e-15);
+  // The same law through the MIMO path (two outputs, one control, W_u = [2; 0]).
+  FeatureSpec two = spec;
+  two.outputs = {0, 1};
+  Eigen::MatrixXd w2 = Eigen::MatrixXd::Zero(2, 7);
+  w2.row(0) = w;
+  const Model m2 = make_model(two, w2);
+  Controller c2(m2, Eigen::MatrixXd::Identity(2, 2) * 0.7);
+  const std::array<double, 2> y2{x, y};
+  const std::array<double, 2> des2{0.1, y};
+  const std::array<double, 2> next2{-0.4, y};
+  c2.compute(o_x, y2, des2, next2, u);
+  EXPECT_NEAR(u[0], (-0.4 - x - f_hat + 0.7 * (x - 0.1)) / 2.0, 1e-15);
+}
+
+TEST(Controller, HenonTrainedInIncrementFormObeysEq10) {
+  // dx = 1 - a x^2 + y - x + u lies in the span of u, c, x, y, x^2: the
+  // increment model is exact and the law gives e_{i+1} = K e_i.
+  const ngrc::HenonMap plant({}, false);
+  ngrc::TrainOptions o;
+  o.features = ngrc::default_feature_spec(plant);
+  o.features.increment = true;
+  o.data.train_points = 12;
+  const auto r = ngrc::train_model(plant, o);
+  ASSERT_TRUE(r.ok()) << r.brief_report();
+  Eigen::RowVectorXd exact(7);
+  exact << 1.0, 1.0, -1.0, 1.0, -1.4, 0.0, 0.0;  // u, c, x, y, x^2, x*y, y^2
+  EXPECT_EIGEN_NEAR(r.model->weights(), exact, 1e-12);
+  const auto target = ngrc::DesiredTrajectory::periodic_orbit(plant, r.model->spec(), 2, 0);
+  for (const double k : {0.0, 0.5, -0.8}) {
+    const Controller c(*r.model, Eigen::MatrixXd::Constant(1, 1, k));
+    ngrc::ClosedLoopOptions options;
+    options.steps = 30;
+    const std::array<double, 2> x0{0.2, 0.1};
+    const auto run = ngrc::run_closed_loop(plant, *r.model, c, target, x0, options);
+    ASSERT_EQ(run.status, ngrc::RunStatus::ok);
+    for (Eigen::Index i = 0; i + 1 < run.outputs.rows(); ++i) {
+      const double e = run.outputs(i, 0) - run.desired(i, 0);
+      const double e_next = run.outputs(i + 1, 0) - run.desired(i + 1, 0);
+      EXPECT_NEAR(e_next, k * e, 1e-12) << "K = " << k << ", i = " << i;
+    }
+  }
 }
 
 }  // namespace

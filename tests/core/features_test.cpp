@@ -66,8 +66,8 @@ TEST(FeatureSpecValidate, NamesEachOffendingField) {
   s.state_dim = 0;
   expect_invalid(s, "state_dim must be >= 1, got 0");
   s = {};
-  s.control_dim = 0;
-  expect_invalid(s, "control_dim must be >= 1, got 0");
+  s.control_dim = -1;
+  expect_invalid(s, "control_dim must be >= 0, got -1");
   s = {};
   s.observed = {};
   expect_invalid(s, "observed must not be empty");
@@ -364,6 +364,164 @@ TEST(FeatureSpecJson, IntegerFieldsRejectFractionsAndBooleans) {
   j = good;
   j["orders"] = {2.0};
   expect_json_error(j, "key 'features.orders[0]' must be an integer, got 2.0");
+}
+
+// ---- user terms (issue 7) ---------------------------------------------------------
+
+// The Lozi-style spec: x, y observed, no monomials, user terms.
+FeatureSpec with_terms(std::vector<std::string> terms, int taps = 1, int skip = 1) {
+  FeatureSpec s;
+  s.state_names = kXY;
+  s.orders = {};
+  s.taps = taps;
+  s.skip = skip;
+  s.terms = std::move(terms);
+  return s;
+}
+
+TEST(FeatureTerms, NamesAreTermMajorThenTapsAfterTheMonomials) {
+  FeatureSpec s = with_terms({"abs(x)", "sin(y)"}, 2, 3);
+  s.orders = {2};
+  s.observed = {0};
+  EXPECT_EQ(s.term_dim(), 4);
+  EXPECT_EQ(s.total_dim(), 1 + 1 + 2 + 3 + 4);
+  EXPECT_EQ(s.feature_names(), (Names{"u", "c", "x", "x[-3]", "x^2", "x*x[-3]", "x[-3]^2", "abs(x)",
+                                      "abs(x)[-3]", "sin(y)", "sin(y)[-3]"}));
+}
+
+TEST(FeatureTerms, NoConstantNoMonomialsOnlyTerms) {
+  FeatureSpec s = with_terms({"abs(x)"});
+  s.constant = false;
+  EXPECT_EQ(s.feature_names(), (Names{"u", "x", "y", "abs(x)"}));
+  EXPECT_EQ(s.state_feature_dim(), 3);
+}
+
+TEST(FeatureTerms, EvaluatedAtEveryTapAgainstHandComputedValues) {
+  FeatureSpec s = with_terms({"abs(y)", "x*y - 1", "x^2"}, 2, 1);
+  s.orders = {2};
+  const ngrc::FeatureBuilder b(s);
+  // Tap 0 is (x, y) = (2, -3), tap 1 is (0.5, 4).
+  const std::array<double, 4> lin{2.0, -3.0, 0.5, 4.0};
+  std::vector<double> out(static_cast<std::size_t>(s.state_feature_dim()));
+  ASSERT_EQ(out.size(), 1U + 4U + 10U + 6U);
+  b.state_features(lin, out);
+  const std::vector<double> terms(out.end() - 6, out.end());
+  EXPECT_EQ(terms, (std::vector<double>{3.0, 4.0, -7.0, 1.0, 4.0, 0.25}));
+  // The monomials before them are untouched by the terms.
+  EXPECT_EQ(out[5], 4.0);    // x^2
+  EXPECT_EQ(out[14], 16.0);  // y[-1]^2, the last monomial
+}
+
+TEST(FeatureTerms, FollowTheDelayLineAlongATrajectory) {
+  // observed (y, x): the variables of the terms are named, not positional.
+  FeatureSpec s = with_terms({"sin(x) + y"}, 3, 2);
+  s.observed = {1, 0};
+  const ngrc::FeatureBuilder b(s);
+  ngrc::ObservationHistory h(s);
+  auto state = [](int j) { return std::array<double, 2>{0.1 * j, 1.0 - 0.2 * j}; };
+  h.fill(state(0));
+  std::vector<double> lin(6);
+  std::vector<double> out(static_cast<std::size_t>(s.state_feature_dim()));
+  for (int j = 1; j <= 7; ++j) {
+    h.push(state(j));
+    h.linear(lin);
+    b.state_features(lin, out);
+    for (int tap = 0; tap < 3; ++tap) {
+      const auto x = state(std::max(0, j - 2 * tap));
+      EXPECT_DOUBLE_EQ(out[7 + static_cast<std::size_t>(tap)], std::sin(x[0]) + x[1])
+          << "step " << j << " tap " << tap;
+    }
+  }
+  // A copy of the builder evaluates the same terms.
+  const ngrc::FeatureBuilder copy = b;
+  std::vector<double> again(out.size());
+  copy.state_features(lin, again);
+  EXPECT_EQ(again, out);
+}
+
+TEST(FeatureTerms, ABadTermNamesTheTermAndThePosition) {
+  expect_invalid(with_terms({"abs(z)"}),
+                 "features: term 'abs(z)': unknown name 'z' at position 5 (observed: x, y)");
+  FeatureSpec only_x = with_terms({"abs(y)"});
+  only_x.observed = {0};
+  expect_invalid(only_x, "features: term 'abs(y)': unknown name 'y' at position 5 (observed: x)");
+  expect_invalid(with_terms({"abs(x"}), "features: term 'abs(x': syntax error");
+  expect_invalid(with_terms({"  "}), "features: term '  ': is empty");
+  expect_invalid(with_terms({"abs(x)", "abs(x)"}), "term 'abs(x)': is given twice");
+  expect_invalid(with_terms({"2*_pi"}), "term '2*_pi': names no observed component");
+  FeatureSpec unnamed = with_terms({"abs(x)"});
+  unnamed.state_names.clear();
+  expect_invalid(unnamed, "user terms need the names of the state components");
+  // The CLI reports the flag instead.
+  try {
+    (void)ngrc::compile_terms(with_terms({"abs(z)"}), "--feature");
+    ADD_FAILURE();
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "--feature 'abs(z)': unknown name 'z' at position 5 (observed: x, y)");
+  }
+  EXPECT_THROW(ngrc::FeatureBuilder{with_terms({"abs(z)"})}, InputError);
+}
+
+TEST(FeatureTerms, CountTowardsTheFeatureCap) {
+  // 40002 features without the terms, 120002 with them.
+  FeatureSpec s = with_terms({}, 40000);
+  s.observed = {0};
+  EXPECT_NO_THROW(s.validate());
+  s.terms = {"abs(x)", "x^3"};
+  expect_invalid(s, "more than 100000");
+}
+
+TEST(FeatureSpecValidate, StateNamesMustFitTheState) {
+  FeatureSpec s;
+  s.state_names = {"x"};
+  expect_invalid(s, "state_names [x] has 1 names for state dimension 2");
+  s.state_names = {"x", "x"};
+  expect_invalid(s, "state_names [x, x] repeats 'x'");
+  s.state_names = {"x", ""};
+  expect_invalid(s, "has an empty name");
+  s.state_names = kXY;
+  EXPECT_NO_THROW(s.validate());
+  EXPECT_EQ(s.feature_names(), FeatureSpec{}.feature_names(kXY));
+}
+
+TEST(FeatureSpecValidate, AnAutonomousSpecHasNoControl) {
+  FeatureSpec s;
+  s.control_dim = 0;
+  EXPECT_NO_THROW(s.validate());
+  EXPECT_EQ(s.total_dim(), s.state_feature_dim());
+  EXPECT_EQ(s.feature_names(kXY), (Names{"c", "x", "y", "x^2", "x*y", "y^2"}));
+  s.control_dim = -1;
+  expect_invalid(s, "control_dim must be >= 0, got -1");
+}
+
+TEST(FeatureSpecJson, RoundTripsTermsStateNamesAndTheIncrementForm) {
+  FeatureSpec s = with_terms({"abs(x)", "sin(y)*x"}, 2, 1);
+  s.increment = true;
+  s.control_dim = 0;
+  nlohmann::json j;
+  ngrc::to_json(j, s);
+  EXPECT_EQ(j["terms"], (Names{"abs(x)", "sin(y)*x"}));
+  EXPECT_EQ(j["state_names"], kXY);
+  EXPECT_EQ(j["increment"], true);
+  EXPECT_EQ(ngrc::feature_spec_from_json(j, "model.json"), s);
+  j["terms"] = {"abs(q)"};
+  expect_json_error(j, "features: term 'abs(q)': unknown name 'q'");
+  j["terms"] = "abs(x)";
+  expect_json_error(j, "key 'features.terms' must be an array of strings");
+  j["terms"] = {1};
+  expect_json_error(j, "key 'features.terms[0]' must be a string, got 1");
+}
+
+TEST(FeatureSpecJson, AVersionOneSpecWithoutTheNewKeysReads) {
+  const nlohmann::json j = nlohmann::json::parse(
+      R"({"constant": true, "constant_value": 1.0, "control_dim": 1, "observed": [0, 1],
+          "orders": [2], "outputs": [0], "skip": 1, "state_dim": 2, "taps": 1})");
+  const FeatureSpec s = ngrc::feature_spec_from_json(j, "old.json");
+  EXPECT_EQ(s, FeatureSpec{});
+  EXPECT_TRUE(s.terms.empty());
+  EXPECT_TRUE(s.state_names.empty());
+  EXPECT_FALSE(s.increment);
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include <unistd.h>
 #include <Eigen/Core>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -29,11 +30,11 @@ Model henon_model() {
   Eigen::RowVectorXd w(7);
   w << 1.0, 1.0, 0.0, 1.0, -1.4, 0.0, 0.0;
   ngrc::TrainingInfo info;
-  info.plant = "henon";
+  info.plant.name = "henon";
   info.seed = 42;
   info.train_points = 10;
   info.test_rmse = 1e-16;
-  info.plant_parameters = {{"a", 1.4}, {"b", 0.3}, {"g", 1.0}};
+  info.plant.parameters = {{"a", 1.4}, {"b", 0.3}, {"g", 1.0}};
   return Model(FeatureSpec{}, w, kNames, info);
 }
 
@@ -136,7 +137,7 @@ TEST(ModelCompatibility, MismatchesAreInputErrorsNamingBoth) {
   FeatureSpec spec2;
   spec2.control_dim = 2;
   ngrc::TrainingInfo info;
-  info.plant = "henon";
+  info.plant.name = "henon";
   const Model m2(spec2, Eigen::MatrixXd::Zero(1, 8), spec2.feature_names({"x", "y"}), info);
   try {
     m2.check_compatible(*mimo);
@@ -162,18 +163,18 @@ TEST_F(ModelFiles, SaveLoadRoundTripsEverything) {
   EXPECT_EQ(l.spec(), m.spec());
   EXPECT_EQ(l.weights(), m.weights());
   EXPECT_EQ(l.feature_names(), m.feature_names());
-  EXPECT_EQ(l.info().plant, "henon");
+  EXPECT_EQ(l.info().plant.name, "henon");
   EXPECT_EQ(l.info().seed, 42U);
   EXPECT_EQ(l.info().train_points, 10);
   EXPECT_EQ(l.info().test_rmse, 1e-16);
-  EXPECT_EQ(l.info().plant_parameters, m.info().plant_parameters);
+  EXPECT_EQ(l.info().plant, m.info().plant);
   // Nothing but the model is left in the directory (no temporary files).
   int files = 0;
   for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir_)) ++files;
   EXPECT_EQ(files, 1);
   const auto j = nlohmann::json::parse(std::ifstream(p));
   EXPECT_EQ(j["format"], "ngrc-model");
-  EXPECT_EQ(j["version"], 1);
+  EXPECT_EQ(j["version"], 2);
   EXPECT_EQ(j["feature_names"], kNames);
 }
 
@@ -222,8 +223,8 @@ TEST_F(ModelFiles, TruncatedAndMalformedJsonNameFileAndLine) {
 
 TEST_F(ModelFiles, WrongFormatVersionOrKeys) {
   auto j = good_json();
-  j["version"] = 2;
-  expect_load_error(write("v2.json", j.dump()), "unsupported model version 2");
+  j["version"] = 3;
+  expect_load_error(write("v3.json", j.dump()), "unsupported model version 3");
   j = good_json();
   j["version"] = "1";
   expect_load_error(write("vs.json", j.dump()), "unsupported model version");
@@ -418,26 +419,207 @@ TEST_F(ModelFiles, InvalidUtf8IsAClearError) {
   // Valid multi-byte text is fine (and refused only as an unknown plant elsewhere).
   std::string fine = j.dump();
   fine.replace(fine.find("\"henon\""), 7, "\"h\xc3\xa9non\"");
-  EXPECT_EQ(Model::load(write("fine.json", fine)).info().plant, "h\xc3\xa9non");
+  EXPECT_EQ(Model::load(write("fine.json", fine)).info().plant.name, "h\xc3\xa9non");
 }
 
 TEST_F(ModelFiles, TheRecordedPlantRoundTripsAndMayBeEmpty) {
   Model m = henon_model();
   m.save(dir_ / "henon.json");
-  EXPECT_EQ(Model::load(dir_ / "henon.json").info().plant, "henon");
+  EXPECT_EQ(Model::load(dir_ / "henon.json").info().plant.name, "henon");
   const Model anonymous(FeatureSpec{}, m.weights(), kNames, ngrc::TrainingInfo{});
   anonymous.save(dir_ / "anonymous.json");
   const Model loaded = Model::load(dir_ / "anonymous.json");
-  EXPECT_TRUE(loaded.info().plant.empty());
+  EXPECT_TRUE(loaded.info().plant.name.empty());
   // A file without a training block records no plant either.
   auto j = good_json();
   j.erase("training");
-  EXPECT_TRUE(Model::load(write("bare.json", j.dump())).info().plant.empty());
+  EXPECT_TRUE(Model::load(write("bare.json", j.dump())).info().plant.name.empty());
   // An infinite condition number is written as null and read back.
   ngrc::TrainingInfo info;
   info.condition_number = INFINITY;
   Model(FeatureSpec{}, m.weights(), kNames, info).save(dir_ / "inf.json");
   EXPECT_EQ(Model::load(dir_ / "inf.json").info().condition_number, INFINITY);
+}
+
+// ---- terms, state names, the increment form, equations (issue 7) -------------------
+
+// Henon with delay taps, a user term and the increment form, trained.
+Model henon_with_terms() {
+  const ngrc::HenonMap plant({}, false);
+  ngrc::TrainOptions o;
+  o.features = ngrc::default_feature_spec(plant);
+  o.features.taps = 2;
+  o.features.terms = {"abs(x)", "sin(x*y)"};
+  o.features.increment = true;
+  o.data.train_points = 40;
+  o.alpha = 1e-8;
+  const auto r = ngrc::train_model(plant, o);
+  if (!r.ok()) throw std::runtime_error(r.brief_report());
+  return *r.model;
+}
+
+TEST(Model, PredictNextAddsTheCurrentOutputInTheIncrementForm) {
+  const Model direct = henon_model();
+  FeatureSpec spec = direct.spec();
+  spec.increment = true;
+  const Model increment(spec, direct.weights(), kNames, {});
+  const std::array<double, 6> o_x{1.0, 0.3, -0.1, 0.09, -0.03, 0.01};
+  const std::array<double, 1> u{0.05};
+  const std::array<double, 1> y{0.3};
+  std::array<double, 1> a{};
+  std::array<double, 1> b{};
+  direct.predict(o_x, u, a);
+  direct.predict_next(o_x, u, y, b);
+  EXPECT_EQ(b[0], a[0]);  // the direct form ignores Y_i
+  increment.predict_next(o_x, u, y, b);
+  EXPECT_EQ(b[0], a[0] + 0.3);
+}
+
+TEST(Model, AnAutonomousModelHasNoControlBlock) {
+  FeatureSpec spec;
+  spec.control_dim = 0;
+  Eigen::RowVectorXd w(6);
+  w << 1.0, 0.0, 1.0, -1.4, 0.0, 0.0;
+  const Model m(spec, w, spec.feature_names({"x", "y"}), {});
+  EXPECT_EQ(m.control_weights().cols(), 0);
+  EXPECT_EQ(m.state_weights(), Eigen::MatrixXd(w));
+  const std::array<double, 6> o_x{1.0, 0.3, -0.1, 0.09, -0.03, 0.01};
+  std::array<double, 1> out{};
+  m.predict(o_x, {}, out);
+  EXPECT_DOUBLE_EQ(out[0], 1.0 - 1.4 * 0.09 - 0.1);
+  // It fits a plant with controls (it forecasts the plant left alone).
+  EXPECT_NO_THROW(m.check_compatible(ngrc::HenonMap({}, false)));
+  const Model back = Model::from_json(m.to_json(), "auto.json");
+  EXPECT_EQ(back.spec().control_dim, 0);
+  EXPECT_EQ(back.weights(), m.weights());
+}
+
+TEST(ModelCompatibility, RecordedStateNamesAndEquationsMustMatch) {
+  FeatureSpec spec;
+  spec.state_names = {"p", "q"};
+  const Model named(spec, Eigen::MatrixXd::Zero(1, 7), spec.feature_names(), {});
+  expect_input_error([&] { named.check_compatible(ngrc::HenonMap({}, false)); },
+                     "model was trained on states [p, q], plant 'henon' has [x, y]");
+  ngrc::TrainingInfo info;
+  info.plant.equations = {"x = 1 - a*x^2 + y + u", "y = b*x"};
+  info.plant.parameters = {{"a", 1.4}, {"b", 0.3}};
+  const Model from_equations(FeatureSpec{}, Eigen::MatrixXd::Zero(1, 7), kNames, info);
+  expect_input_error([&] { from_equations.check_compatible(ngrc::HenonMap({}, false)); },
+                     "model was trained on the map [x = 1 - a*x^2 + y + u; y = b*x], not on "
+                     "plant 'henon'");
+}
+
+TEST_F(ModelFiles, TermsStateNamesAndTheIncrementFormRoundTripBitForBit) {
+  const Model m = henon_with_terms();
+  EXPECT_EQ(m.feature_names().back(), "sin(x*y)[-1]");
+  const fs::path p = dir_ / "terms.json";
+  m.save(p);
+  const auto j = nlohmann::json::parse(std::ifstream(p));
+  EXPECT_EQ(j["features"]["terms"], (std::vector<std::string>{"abs(x)", "sin(x*y)"}));
+  EXPECT_EQ(j["features"]["state_names"], (std::vector<std::string>{"x", "y"}));
+  EXPECT_EQ(j["features"]["increment"], true);
+  const Model l = Model::load(p);
+  EXPECT_EQ(l.spec(), m.spec());
+  EXPECT_EQ(l.weights(), m.weights());
+  EXPECT_EQ(l.feature_names(), m.feature_names());
+  EXPECT_NO_THROW(l.check_compatible(ngrc::HenonMap({}, false)));
+  // The loaded model evaluates its terms: predictions are bit-identical
+  // along a trajectory (features built from each model's own spec).
+  const ngrc::FeatureBuilder built(m.spec());
+  const ngrc::FeatureBuilder loaded(l.spec());
+  ngrc::ObservationHistory h(m.spec());
+  // Start on the attractor (Henon from the origin, 100 steps in).
+  const ngrc::HenonMap plant({}, false);
+  std::array<double, 2> x{0.0, 0.0};
+  for (int i = 0; i < 100; ++i) {
+    std::array<double, 2> next{};
+    plant.step(x, std::array<double, 1>{0.0}, next);
+    x = next;
+  }
+  h.fill(x);
+  std::vector<double> lin(static_cast<std::size_t>(m.spec().linear_dim()));
+  std::vector<double> oa(static_cast<std::size_t>(m.spec().state_feature_dim()));
+  std::vector<double> ob(oa.size());
+  for (int i = 0; i < 50; ++i) {
+    h.linear(lin);
+    built.state_features(lin, oa);
+    loaded.state_features(lin, ob);
+    const std::array<double, 1> u{0.0};
+    const std::array<double, 1> y{x[0]};
+    std::array<double, 1> pa{};
+    std::array<double, 1> pb{};
+    m.predict_next(oa, u, y, pa);
+    l.predict_next(ob, u, y, pb);
+    ASSERT_EQ(std::bit_cast<std::uint64_t>(pa[0]), std::bit_cast<std::uint64_t>(pb[0])) << i;
+    std::array<double, 2> next{};
+    plant.step(x, u, next);
+    // And it is a good model once the delay line holds the true past.
+    if (i > 0) EXPECT_NEAR(pa[0], next[0], 1e-6) << i;
+    x = next;
+    h.push(x);
+  }
+}
+
+TEST_F(ModelFiles, PlantEquationsAreStoredWhenGiven) {
+  ngrc::TrainingInfo info;
+  info.plant.equations = {"x = 1 - a*x^2 + y + u", "y = b*x"};
+  info.plant.continuous_time = false;
+  info.plant.parameters = {{"a", 1.4}, {"b", 0.3}};
+  const Model m(FeatureSpec{}, henon_model().weights(), kNames, info);
+  const auto j = m.to_json();
+  EXPECT_EQ(j["training"]["plant"], "");
+  EXPECT_EQ(j["training"]["plant_equations"], info.plant.equations);
+  EXPECT_EQ(j["training"]["plant_continuous_time"], false);
+  EXPECT_EQ(Model::from_json(j, "eq.json").info().plant, info.plant);
+  info.plant.continuous_time = true;
+  const Model flow(FeatureSpec{}, henon_model().weights(), kNames, info);
+  EXPECT_EQ(Model::from_json(flow.to_json(), "flow.json").info().plant, info.plant);
+  // A named plant writes neither key.
+  EXPECT_FALSE(good_json()["training"].contains("plant_equations"));
+  EXPECT_FALSE(good_json()["training"].contains("plant_continuous_time"));
+  auto bad = j;
+  bad["training"]["plant_equations"] = "x = y";
+  expect_load_error(write("badeq.json", bad.dump()),
+                    "key 'training.plant_equations' must be an array of strings");
+  bad = j;
+  bad["training"]["plant_continuous_time"] = 1;
+  expect_load_error(write("badct.json", bad.dump()),
+                    "key 'training.plant_continuous_time' must be true or false");
+}
+
+// A version-1 file as the previous release wrote it (fuzz/corpus/model/henon.json).
+TEST_F(ModelFiles, AVersionOneFileStillLoads) {
+  const std::string v1 =
+      R"({"feature_names": ["u", "c", "x", "y", "x^2", "x*y", "y^2"], "features": {"constant": )"
+      R"(true, "constant_value": 1.0, "control_dim": 1, "observed": [0, 1], "orders": [2], )"
+      R"("outputs": [0], "skip": 1, "state_dim": 2, "taps": 1}, "format": "ngrc-model", )"
+      R"("training": {"alpha": 0.0, "alpha_mode": "fixed", "condition_number": 413.6096830400451, )"
+      R"("noise_sigma": [], "plant": "henon", "plant_parameters": {"a": 1.4, "b": 0.3, "g": 1.0}, )"
+      R"("rank": 7, "restarts": 0, "seed": 1, "sigma_u": 0.1, "test_points": 0, "test_rmse": null, )"
+      R"("train_points": 10, "train_rmse": 4.605251409813827e-16}, "version": 1, "weights": )"
+      R"([[0.9999999999999992, 1.000000000000001, -4.338222011417206e-15, 0.999999999999997, )"
+      R"(-1.3999999999999981, 1.397093258924011e-14, -1.1773108421121256e-14]]})";
+  const Model m = Model::load(write("v1.json", v1));
+  EXPECT_EQ(m.spec(), FeatureSpec{});
+  EXPECT_FALSE(m.spec().increment);
+  EXPECT_TRUE(m.spec().terms.empty());
+  EXPECT_EQ(m.info().plant.name, "henon");
+  EXPECT_EQ(m.info().plant.parameters.at("a"), 1.4);
+  EXPECT_TRUE(m.info().plant.equations.empty());
+  EXPECT_NO_THROW(m.check_compatible(ngrc::HenonMap({}, false)));
+  // Saving it writes version 2 with the new keys.
+  EXPECT_EQ(m.to_json()["version"], 2);
+  EXPECT_EQ(m.to_json()["features"]["terms"], nlohmann::json::array());
+}
+
+TEST_F(ModelFiles, ABadTermInAFileNamesTheFileAndTheTerm) {
+  auto j = henon_with_terms().to_json();
+  j["features"]["terms"][1] = "sin(x*z)";
+  expect_load_error(write("z.json", j.dump()),
+                    "features: term 'sin(x*z)': unknown name 'z' at position 7 (observed: x, y)");
+  j = henon_with_terms().to_json();
+  j["features"]["state_names"] = {"x"};
+  expect_load_error(write("names.json", j.dump()), "state_names [x] has 1 names");
 }
 
 }  // namespace

@@ -70,10 +70,10 @@ Model random_model() {
   for (int c = 0; c < spec.state_dim; ++c) state_names.push_back("s" + std::to_string(c));
 
   TrainingInfo info;
-  info.plant = *rc::gen::element(std::string(), std::string("henon"), std::string("logistic"));
+  info.plant.name = *rc::gen::element(std::string(), std::string("henon"), std::string("logistic"));
   const int parameters = *rc::gen::inRange(0, 4);
   for (int p = 0; p < parameters; ++p)
-    info.plant_parameters["p" + std::to_string(p)] = random_finite_double();
+    info.plant.parameters["p" + std::to_string(p)] = random_finite_double();
   info.seed = *rc::gen::inRange<std::uint64_t>(0, std::numeric_limits<std::uint64_t>::max());
   info.train_points = *rc::gen::inRange(1, 1000000);
   info.test_points = *rc::gen::inRange(0, 1000000);
@@ -104,11 +104,13 @@ void check_same(const Model& a, const Model& b) {
   }
   const TrainingInfo& x = a.info();
   const TrainingInfo& y = b.info();
-  RC_ASSERT(x.plant == y.plant);
-  RC_ASSERT(x.plant_parameters.size() == y.plant_parameters.size());
-  for (const auto& [name, value] : x.plant_parameters) {
-    RC_ASSERT(y.plant_parameters.count(name) == 1U);
-    RC_ASSERT(bits(y.plant_parameters.at(name)) == bits(value));
+  RC_ASSERT(x.plant.name == y.plant.name);
+  RC_ASSERT(x.plant.equations == y.plant.equations);
+  RC_ASSERT(x.plant.continuous_time == y.plant.continuous_time);
+  RC_ASSERT(x.plant.parameters.size() == y.plant.parameters.size());
+  for (const auto& [name, value] : x.plant.parameters) {
+    RC_ASSERT(y.plant.parameters.count(name) == 1U);
+    RC_ASSERT(bits(y.plant.parameters.at(name)) == bits(value));
   }
   RC_ASSERT(x.seed == y.seed);
   RC_ASSERT(x.train_points == y.train_points);

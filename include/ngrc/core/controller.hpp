@@ -6,6 +6,13 @@
 // e_{i+1} = K e_i (Eq. 10), so it decays iff the eigenvalues of K lie inside
 // the unit circle.
 //
+// Increment models (model.hpp) predict dY_i = Y_{i+1} - Y_i, so Eq. 14 reads
+//     Y_{i+1} = Y_i + F_hat(X_i) + W_u u_i.
+// Asking for Y_{i+1} - Y_des,i+1 = K e_i as in Eq. 8 and solving for u_i:
+//     W_u u_i = Y_des,i+1 - Y_i - F_hat(X_i) + K e_i,
+//     u_i = W_u^+ [ Y_des,i+1 - Y_i - F_hat(X_i) + K e_i ],
+// and e_{i+1} = K e_i holds exactly as before.
+//
 // W_u is d_out x d_u. When it is square the law solves W_u u = r; otherwise u
 // is the least-squares (d_out > d_u) or minimum-norm (d_out < d_u) solution.
 // Both are applied through the pseudo-inverse W_u^+ computed once, at set-up,
@@ -33,8 +40,9 @@ struct ControllerOptions {
 class Controller {
  public:
   /// `gain` is K, d_out x d_out (1 x 1 for a single output). Throws
-  /// InputError for a K of the wrong shape or with non-finite entries, and for
-  /// a W_u too small or too ill-conditioned to act through.
+  /// InputError for a K of the wrong shape or with non-finite entries, for an
+  /// autonomous model (control_dim 0) and for a W_u too small or too
+  /// ill-conditioned to act through.
   Controller(Model model, Eigen::MatrixXd gain, ControllerOptions options = {});
 
   [[nodiscard]] const Model& model() const { return model_; }
@@ -42,8 +50,9 @@ class Controller {
   [[nodiscard]] const Eigen::MatrixXd& control_pseudo_inverse() const { return pinv_; }
   [[nodiscard]] double control_condition_number() const { return condition_; }
 
-  /// Eq. 8. `state_features` is O_X,i, `y` is Y_i, `y_des` is Y_des,i and
-  /// `y_des_next` is Y_des,i+1; writes u_i. No allocation.
+  /// Eq. 8 (or its increment form). `state_features` is O_X,i, `y` is Y_i,
+  /// `y_des` is Y_des,i and `y_des_next` is Y_des,i+1; writes u_i. No
+  /// allocation.
   void compute(std::span<const double> state_features, std::span<const double> y,
                std::span<const double> y_des, std::span<const double> y_des_next,
                std::span<double> u) noexcept;
@@ -53,6 +62,7 @@ class Controller {
   Eigen::MatrixXd k_;     // d_out x d_out
   Eigen::MatrixXd pinv_;  // d_u x d_out
   double condition_ = 1.0;
+  bool increment_ = false;        // the model predicts dY: subtract Y_i
   std::vector<double> f_hat_;     // scratch, d_out
   std::vector<double> residual_;  // scratch, d_out
 };

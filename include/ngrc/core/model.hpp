@@ -4,8 +4,18 @@
 //     W = [ W_u | W_X ],     Y_hat[i+1] = F_hat(X_i) + W_u u_i,
 //     F_hat(X_i) = W_X O_X,i.
 //
-// Models are saved as versioned JSON ("format": "ngrc-model", "version": 1)
-// holding the plant, the spec, the feature names, W and the training metadata.
+// In the increment form (spec().increment, the NG-RC of Gauthier et al.
+// 2021) W predicts the step dY_i = Y[i+1] - Y[i]:
+//
+//     Y_hat[i+1] = Y_i + F_hat(X_i) + W_u u_i,
+//
+// u still enters linearly, so the control law keeps its form (controller.hpp).
+// An autonomous model (control_dim 0, for forecasting) has no W_u.
+//
+// Models are saved as versioned JSON ("format": "ngrc-model", "version": 2)
+// holding the plant, the spec (with its user terms as text, the state names
+// and the form), the feature names, W and the training metadata. Version 1
+// files (no terms, state names or form) still load.
 #pragma once
 
 #include <Eigen/Core>
@@ -26,8 +36,9 @@ namespace ngrc {
 
 /// How a model was trained; stored with it and echoed in summaries.
 struct TrainingInfo {
-  std::string plant;              ///< registry name of the plant trained on ("": none recorded)
-  ParameterMap plant_parameters;  ///< its parameter values
+  /// The plant trained on, as Plant::spec() gives it (name and parameter
+  /// values, or its equations); an empty name and no equations: none recorded.
+  PlantSpec plant;
   std::uint64_t seed = 0;
   int train_points = 0;
   int test_points = 0;
@@ -40,6 +51,10 @@ struct TrainingInfo {
   double train_rmse = 0.0;
   std::optional<double> test_rmse;
   int restarts = 0;
+  /// Pooled one-step NRMSE on the training / held-out samples (train.hpp);
+  /// absent in files written before they were recorded.
+  std::optional<double> train_nrmse;
+  std::optional<double> test_nrmse;
 };
 
 class Model {
@@ -62,16 +77,22 @@ class Model {
 
   /// F_hat = W_X O_X (the prediction without control). No allocation.
   void predict_free(std::span<const double> state_features, std::span<double> out) const noexcept;
-  /// Y_hat = F_hat + W_u u (Eq. 14).
+  /// W O_total = F_hat + W_u u (Eq. 14): Y_hat[i+1], or dY_hat_i for an
+  /// increment model.
   void predict(std::span<const double> state_features, std::span<const double> u,
                std::span<double> out) const noexcept;
+  /// Y_hat[i+1] in both forms: predict(), plus Y_i (`y`) for an increment
+  /// model. No allocation.
+  void predict_next(std::span<const double> state_features, std::span<const double> u,
+                    std::span<const double> y, std::span<double> out) const noexcept;
 
   /// The model with W -> W + dW, dW_jk ~ N(0, sigma^2) drawn once (Sec. VI C).
   /// With `perturb_control_weights` false, W_u is left as learned.
   [[nodiscard]] Model perturbed(double sigma, Rng& rng, bool perturb_control_weights) const;
 
   /// Throws InputError if the spec does not fit `plant` (state or control
-  /// dimension), naming both.
+  /// dimension, state names), naming both. An autonomous model (control_dim
+  /// 0) fits a plant with controls: it forecasts the plant left uncontrolled.
   void check_compatible(const Plant& plant) const;
 
   [[nodiscard]] nlohmann::json to_json() const;
