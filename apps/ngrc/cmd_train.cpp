@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <ostream>
 
 #include "cli.hpp"
@@ -46,11 +47,18 @@ int run_train(const TrainCommandFlags& flags, Context& ctx) {
   result.model->save(flags.out);
   ctx.err << fmt::format("ngrc: wrote {}\n", flags.out);
   if (flags.json) {
-    const nlohmann::json doc{{"status", to_string(result.status)},
-                             {"model", flags.out},
-                             {"plant", plant->name()},
-                             {"feature_names", result.model->feature_names()},
-                             {"training", result.model->to_json()["training"]}};
+    nlohmann::json doc{{"status", to_string(result.status)},
+                       {"model", flags.out},
+                       {"plant", plant->name()},
+                       {"feature_names", result.model->feature_names()},
+                       {"training", result.model->to_json()["training"]}};
+    // Per-output one-step NRMSE (the model file keeps the pooled values).
+    auto per_output = [](const std::optional<PredictionNrmse>& e) {
+      return e ? nlohmann::json(e->per_output) : nlohmann::json(nullptr);
+    };
+    doc["nrmse"] = {{"train", per_output(result.train_nrmse)},
+                    {"test", per_output(result.test_nrmse)}};
+    doc["warning"] = result.warning ? nlohmann::json(*result.warning) : nlohmann::json(nullptr);
     ctx.out << doc.dump(2) << "\n";
   }
   return 0;
@@ -64,11 +72,17 @@ void add_train_command(CLI::App& app, Context& ctx) {
       "train", "Learn an NG-RC model of a plant from random-input data and save it as JSON.");
   cmd->footer(
       "Data (Sec. VI A): the initial condition is uniform in the plant's sampling region (henon: "
-      "the\ntrapping region), u ~ N(0, sigma_u^2); a trajectory that escapes is discarded and "
-      "restarted.\nThe first M_train samples train, the next M_test test. The fit is ridge "
-      "regression solved by\npivoted QR; its rank, condition number and RMSEs are reported on "
-      "stderr. A rank-deficient\nfit (e.g. --points 3 with 7 features and alpha 0) is an error "
-      "and writes no file.\nThe model file is written atomically (temporary file, then rename); an "
+      "the\ntrapping region; --box-lower/--box-upper give a box instead), u ~ N(0, sigma_u^2). "
+      "An escape\nends a segment and keeps its data, and a new initial condition starts the next "
+      "(--on-escape\ndiscard: the paper's rule, the whole trajectory is restarted); delay taps "
+      "never span two\nsegments. The first M_train samples train, the next M_test test. The fit "
+      "is ridge regression\nsolved by pivoted QR; its rank, condition number, RMSEs and one-step "
+      "NRMSEs (RMSE / std of\nthe target) are reported on stderr, with a warning when the "
+      "held-out NRMSE is above --nrmse-warn\n(or what the training noise explains): the features "
+      "do not represent the system. A rank-deficient\nfit is an error and writes no file: it "
+      "names the collinear features (e.g. y = 0.3 * x[-1] with\n--taps 2 on henon) or asks for "
+      "more points (e.g. --points 3 with 7 features and alpha 0).\nThe model file is written "
+      "atomically (temporary file, then rename); an "
       "--out that exists\nand is not a regular file (symlink, directory, device) is refused.\n"
       "Exit codes: 0 ok, 1 bad input or failed training, 2 bad command line.");
   flags->plant.add(*cmd);

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <Eigen/QR>
 #include <Eigen/SVD>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -14,6 +15,92 @@ std::string RidgeFit::brief_report() const {
   return fmt::format("{}: rank {}/{}, cond {:.3g}, alpha {:g}, {} samples, train rmse {:.3g}",
                      to_string(status), rank, weights.cols() > 0 ? weights.cols() : rank,
                      condition_number, alpha, samples, train_rmse);
+}
+
+std::string FeatureRelation::describe(const std::vector<std::string>& names) const {
+  const auto name = [&](int j) {
+    return j >= 0 && static_cast<std::size_t>(j) < names.size() ? names[static_cast<std::size_t>(j)]
+                                                                : fmt::format("feature {}", j);
+  };
+  if (terms.empty()) return fmt::format("{} = 0", name(feature));
+  std::string rhs;
+  for (std::size_t t = 0; t < terms.size(); ++t) {
+    const auto [j, c] = terms[t];
+    const double mag = std::abs(c);
+    if (t == 0) {
+      rhs += c < 0.0 ? "-" : "";
+    } else {
+      rhs += c < 0.0 ? " - " : " + ";
+    }
+    rhs += fmt::format("{:.6g} * {}", mag, name(j));
+  }
+  return fmt::format("{} = {}", name(feature), rhs);
+}
+
+std::vector<FeatureRelation> collinear_features(const Eigen::MatrixXd& features, int gap) {
+  const Eigen::Index n = features.rows();
+  std::vector<FeatureRelation> relations;
+  if (gap <= 0 || n == 0 || features.cols() == 0) return relations;
+  gap = static_cast<int>(std::min<Eigen::Index>(gap, n));
+  // Column scaling: a relation among features of very different sizes (c = 1
+  // beside x^2 ~ 1e-6) is found as well as one among features of one size.
+  Eigen::VectorXd scale = features.rowwise().norm();
+  for (Eigen::Index j = 0; j < n; ++j) {
+    if (!(scale(j) > 0.0)) scale(j) = 1.0;
+  }
+  const Eigen::MatrixXd design = features.transpose() * scale.cwiseInverse().asDiagonal();
+  const Eigen::BDCSVD<Eigen::MatrixXd> svd(design, Eigen::ComputeThinV);
+  // Singular values are sorted decreasingly: the null space is at the end.
+  Eigen::MatrixXd basis = svd.matrixV().rightCols(gap).transpose();  // gap x n
+  // Reduced row echelon form, pivots in feature order (partial pivoting
+  // within the column).
+  constexpr double kTiny = 1e-8;
+  std::vector<Eigen::Index> pivots;
+  Eigen::Index row = 0;
+  for (Eigen::Index j = 0; j < n && row < gap; ++j) {
+    Eigen::Index best = row;
+    basis.col(j).segment(row, gap - row).cwiseAbs().maxCoeff(&best);
+    best += row;
+    if (std::abs(basis(best, j)) <= kTiny) continue;
+    basis.row(row).swap(basis.row(best));
+    basis.row(row) /= basis(row, j);
+    for (Eigen::Index r = 0; r < gap; ++r) {
+      if (r != row) basis.row(r) -= basis(r, j) * basis.row(row);
+    }
+    pivots.push_back(j);
+    ++row;
+  }
+  for (Eigen::Index r = 0; r < row; ++r) {
+    // sum_j basis(r, j) * column_j / scale_j = 0 with basis(r, p) = 1, so
+    // column_p = -sum_{j != p} basis(r, j) * scale_p / scale_j * column_j.
+    const Eigen::Index p = pivots[static_cast<std::size_t>(r)];
+    FeatureRelation rel;
+    rel.feature = static_cast<int>(p);
+    for (Eigen::Index j = 0; j < n; ++j) {
+      if (j == p || std::abs(basis(r, j)) <= kTiny) continue;
+      rel.terms.emplace_back(static_cast<int>(j), -basis(r, j) * scale(p) / scale(j));
+    }
+    relations.push_back(std::move(rel));
+  }
+  return relations;
+}
+
+PredictionNrmse prediction_nrmse(const Eigen::MatrixXd& weights, const Eigen::MatrixXd& features,
+                                 const Eigen::MatrixXd& targets) {
+  PredictionNrmse out;
+  if (targets.size() == 0) return out;
+  const Eigen::MatrixXd residual = weights * features - targets;
+  const Eigen::VectorXd mean = targets.rowwise().mean();
+  const Eigen::MatrixXd spread = targets.colwise() - mean;
+  const auto ratio = [](double err2, double var2) {
+    if (var2 > 0.0) return std::sqrt(err2 / var2);
+    return err2 == 0.0 ? 0.0 : std::numeric_limits<double>::infinity();
+  };
+  for (Eigen::Index q = 0; q < targets.rows(); ++q) {
+    out.per_output.push_back(ratio(residual.row(q).squaredNorm(), spread.row(q).squaredNorm()));
+  }
+  out.pooled = ratio(residual.squaredNorm(), spread.squaredNorm());
+  return out;
 }
 
 double prediction_rmse(const Eigen::MatrixXd& weights, const Eigen::MatrixXd& features,
@@ -64,6 +151,8 @@ RidgeFit fit_ridge(const Eigen::MatrixXd& features, const Eigen::MatrixXd& targe
   if (fit.rank < n) {
     fit.condition_number = std::numeric_limits<double>::infinity();
     fit.status = FitStatus::rank_deficient;
+    // With as many samples as features the gap is structural: name it.
+    if (m >= n) fit.relations = collinear_features(features, static_cast<int>(n) - fit.rank);
     return fit;
   }
   // Condition number kappa_1(R) = |R|_1 |R^-1|_1 of the triangular factor,

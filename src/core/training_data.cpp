@@ -1,7 +1,9 @@
 #include "ngrc/core/training_data.hpp"
 
 #include <fmt/format.h>
+#include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 #include "ngrc/core/error.hpp"
 
@@ -36,6 +38,39 @@ void TrainingDataOptions::validate(const Plant& plant) const {
     throw InputError(
         fmt::format("training: max_restarts must be in 0..{}, got {}", kMaxRestarts, max_restarts));
   }
+  if (box_lower.empty() != box_upper.empty()) {
+    throw InputError(
+        fmt::format("training: box_lower and box_upper go together, got {} and {} values",
+                    box_lower.size(), box_upper.size()));
+  }
+  if (box_lower.empty()) return;
+  const auto n = static_cast<std::size_t>(plant.state_dim());
+  const auto check = [&](const char* key, const std::vector<double>& box) {
+    if (box.size() != n) {
+      throw InputError(
+          fmt::format("training: {} needs {} values (one per state component of '{}': {}), got {}",
+                      key, n, plant.name(), fmt::join(plant.state_names(), ", "), box.size()));
+    }
+    for (double v : box) {
+      if (!std::isfinite(v)) {
+        throw InputError(fmt::format("training: {} must be finite, got {}", key, v));
+      }
+    }
+  };
+  check("box_lower", box_lower);
+  check("box_upper", box_upper);
+  for (std::size_t k = 0; k < n; ++k) {
+    if (!(box_lower[k] < box_upper[k])) {
+      throw InputError(fmt::format(
+          "training: box_lower must be below box_upper in every component, got {} >= {} for "
+          "component {} ({})",
+          box_lower[k], box_upper[k], k, plant.state_names()[k]));
+    }
+  }
+}
+
+Region TrainingDataOptions::region(const Plant& plant) const {
+  return box_lower.empty() ? plant.sampling_region() : Region::box(box_lower, box_upper);
 }
 
 void TrainingDataOptions::validate(const Plant& plant, const FeatureSpec& spec) const {
@@ -53,9 +88,10 @@ void TrainingDataOptions::validate(const Plant& plant, const FeatureSpec& spec) 
   }
 }
 
-Dataset dataset_from_trajectory(const FeatureSpec& spec, const Eigen::MatrixXd& states,
-                                const Eigen::MatrixXd& controls) {
-  spec.validate();
+namespace {
+
+void check_trajectory(const FeatureSpec& spec, const Eigen::MatrixXd& states,
+                      const Eigen::MatrixXd& controls) {
   if (states.cols() != spec.state_dim || controls.cols() != spec.control_dim ||
       states.rows() != controls.rows() + 1) {
     throw InputError(fmt::format(
@@ -63,14 +99,22 @@ Dataset dataset_from_trajectory(const FeatureSpec& spec, const Eigen::MatrixXd& 
         spec.state_dim, spec.control_dim, states.rows(), states.cols(), controls.rows(),
         controls.cols()));
   }
-  const FeatureBuilder builder(spec);
+}
+
+// Samples of one trajectory: N steps give max(0, N - warm-up) of them.
+Eigen::Index sample_count(const FeatureSpec& spec, const Eigen::MatrixXd& controls) {
+  return std::max<Eigen::Index>(0, controls.rows() - (spec.history_length() - 1));
+}
+
+// Writes the samples of one trajectory into columns first, first + 1, ... of
+// `data`. The delay line is filled from this trajectory's first state, so no
+// tap reaches into another trajectory.
+void write_samples(const FeatureSpec& spec, const FeatureBuilder& builder,
+                   const Eigen::MatrixXd& states, const Eigen::MatrixXd& controls,
+                   Eigen::Index first, Dataset& data) {
   ObservationHistory history(spec);
   const int warmup = spec.history_length() - 1;
   const Eigen::Index steps = controls.rows();
-  const Eigen::Index samples = std::max<Eigen::Index>(0, steps - warmup);
-  Dataset data;
-  data.features.resize(spec.total_dim(), samples);
-  data.targets.resize(spec.output_dim(), samples);
   std::vector<double> row(static_cast<std::size_t>(spec.state_dim));
   std::vector<double> lin(static_cast<std::size_t>(spec.linear_dim()));
   auto load_row = [&](Eigen::Index i) {
@@ -84,15 +128,75 @@ Dataset dataset_from_trajectory(const FeatureSpec& spec, const Eigen::MatrixXd& 
       history.push(row);
     }
     if (i < warmup) continue;
-    const Eigen::Index col = i - warmup;
+    const Eigen::Index col = first + i - warmup;
     for (int k = 0; k < spec.control_dim; ++k) data.features(k, col) = controls(i, k);
     history.linear(lin);
     builder.state_features(lin,
                            std::span<double>(data.features.col(col).data() + spec.control_dim,
                                              static_cast<std::size_t>(spec.state_feature_dim())));
     for (int q = 0; q < spec.output_dim(); ++q) {
-      data.targets(q, col) = states(i + 1, spec.outputs[static_cast<std::size_t>(q)]);
+      const Eigen::Index out = spec.outputs[static_cast<std::size_t>(q)];
+      // The increment form learns dY_i = Y[i+1] - Y[i] (features.hpp).
+      data.targets(q, col) =
+          spec.increment ? states(i + 1, out) - states(i, out) : states(i + 1, out);
     }
+  }
+}
+
+// Row-major buffers of a growing segment, copied into a TrainingSegment.
+TrainingSegment make_segment(const std::vector<double>& states, const std::vector<double>& controls,
+                             int ds, int du, bool escaped) {
+  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  const auto rows = static_cast<Eigen::Index>(states.size()) / ds;
+  TrainingSegment segment;
+  segment.states = Eigen::Map<const RowMajor>(states.data(), rows, ds);
+  segment.controls.resize(rows - 1, du);
+  if (du > 0) segment.controls = Eigen::Map<const RowMajor>(controls.data(), rows - 1, du);
+  segment.escaped = escaped;
+  return segment;
+}
+
+}  // namespace
+
+std::pair<int, Eigen::Index> TrainingData::sample_origin(Eigen::Index sample) const {
+  Eigen::Index left = sample;
+  for (std::size_t s = 0; s < segments.size(); ++s) {
+    const Eigen::Index n = std::max<Eigen::Index>(0, segments[s].controls.rows() - warmup);
+    if (left >= 0 && left < n) return {static_cast<int>(s), warmup + left};
+    left -= n;
+  }
+  throw std::out_of_range(fmt::format("training data: no sample {}", sample));
+}
+
+Dataset dataset_from_trajectory(const FeatureSpec& spec, const Eigen::MatrixXd& states,
+                                const Eigen::MatrixXd& controls) {
+  spec.validate();
+  check_trajectory(spec, states, controls);
+  const FeatureBuilder builder(spec);
+  const Eigen::Index samples = sample_count(spec, controls);
+  Dataset data;
+  data.features.resize(spec.total_dim(), samples);
+  data.targets.resize(spec.output_dim(), samples);
+  write_samples(spec, builder, states, controls, 0, data);
+  return data;
+}
+
+Dataset dataset_from_segments(const FeatureSpec& spec,
+                              const std::vector<TrainingSegment>& segments) {
+  spec.validate();
+  Eigen::Index samples = 0;
+  for (const auto& s : segments) {
+    check_trajectory(spec, s.states, s.controls);
+    samples += sample_count(spec, s.controls);
+  }
+  const FeatureBuilder builder(spec);
+  Dataset data;
+  data.features.resize(spec.total_dim(), samples);
+  data.targets.resize(spec.output_dim(), samples);
+  Eigen::Index first = 0;
+  for (const auto& s : segments) {
+    write_samples(spec, builder, s.states, s.controls, first, data);
+    first += sample_count(spec, s.controls);
   }
   return data;
 }
@@ -106,51 +210,97 @@ TrainingData generate_training_data(const Plant& plant, const FeatureSpec& spec,
         "training: features are for state_dim {} and control_dim {}, plant '{}' has {} and {}",
         spec.state_dim, spec.control_dim, plant.name(), plant.state_dim(), plant.control_dim()));
   }
-  const Region region = plant.sampling_region();
+  const Region region = options.region(plant);
   // Eigen::Index (64-bit) throughout: the counts are capped (validate) but
   // their sum with the delay warm-up exceeds int for the largest values.
   const Eigen::Index warmup = spec.history_length() - 1;
   const Eigen::Index total = static_cast<Eigen::Index>(options.train_points) + options.test_points;
-  const Eigen::Index steps = warmup + total;
   const int ds = plant.state_dim();
   const int du = plant.control_dim();
 
   TrainingData out;
-  Eigen::MatrixXd states(steps + 1, ds);
-  Eigen::MatrixXd controls(steps, du);
+  out.warmup = static_cast<int>(warmup);
   std::vector<double> x(static_cast<std::size_t>(ds));
   std::vector<double> next(static_cast<std::size_t>(ds));
   std::vector<double> u(static_cast<std::size_t>(du));
-  for (;;) {
-    region.sample(rng, x);
+  // One step from x: draws u and the noise, and tells whether `next` escaped.
+  const auto step = [&] {
+    for (auto& v : u) v = rng.normal(options.sigma_u);
+    advance(plant, x, u, options.noise_sigma, rng, next);
     bool escaped = false;
-    for (int k = 0; k < ds; ++k) states(0, k) = x[static_cast<std::size_t>(k)];
-    for (Eigen::Index i = 0; i < steps && !escaped; ++i) {
-      for (auto& v : u) v = rng.normal(options.sigma_u);
-      advance(plant, x, u, options.noise_sigma, rng, next);
-      for (int k = 0; k < du; ++k) controls(i, k) = u[static_cast<std::size_t>(k)];
-      for (int k = 0; k < ds; ++k) {
-        const double v = next[static_cast<std::size_t>(k)];
-        states(i + 1, k) = v;
-        if (!std::isfinite(v) || std::abs(v) > options.escape_bound) escaped = true;
-      }
-      if (options.escape == EscapeTest::region) escaped = escaped || !region.contains(next);
-      x.swap(next);
+    for (double v : next) {
+      if (!std::isfinite(v) || std::abs(v) > options.escape_bound) escaped = true;
     }
-    if (!escaped) break;
-    if (++out.restarts > options.max_restarts) {
-      out.complete = false;
-      return out;
+    if (options.escape == EscapeTest::region) escaped = escaped || !region.contains(next);
+    return escaped;
+  };
+
+  if (options.on_escape == EscapeAction::discard) {
+    // The paper's rule: one trajectory of the full length, restarted whole
+    // on every escape.
+    const Eigen::Index steps = warmup + total;
+    TrainingSegment kept;
+    kept.states.resize(steps + 1, ds);
+    kept.controls.resize(steps, du);
+    for (;;) {
+      region.sample(rng, x);
+      bool escaped = false;
+      for (int k = 0; k < ds; ++k) kept.states(0, k) = x[static_cast<std::size_t>(k)];
+      for (Eigen::Index i = 0; i < steps && !escaped; ++i) {
+        escaped = step();
+        for (int k = 0; k < du; ++k) kept.controls(i, k) = u[static_cast<std::size_t>(k)];
+        for (int k = 0; k < ds; ++k) kept.states(i + 1, k) = next[static_cast<std::size_t>(k)];
+        x.swap(next);
+      }
+      if (!escaped) break;
+      if (++out.restarts > options.max_restarts) {
+        out.complete = false;
+        return out;
+      }
+    }
+    out.segments.push_back(std::move(kept));
+  } else {
+    // Segments: an escape ends the current one (the escaped state is not
+    // kept) and the next starts from a new initial condition. Each segment
+    // runs at most as long as the samples still missing need, so the last one
+    // ends exactly at M_train + M_test samples.
+    Eigen::Index collected = 0;
+    int fruitless = 0;
+    std::vector<double> seg_states;
+    std::vector<double> seg_controls;
+    while (collected < total) {
+      region.sample(rng, x);
+      seg_states.assign(x.begin(), x.end());
+      seg_controls.clear();
+      const Eigen::Index needed = warmup + (total - collected);
+      Eigen::Index steps = 0;
+      bool escaped = false;
+      while (steps < needed) {
+        escaped = step();
+        if (escaped) break;
+        seg_controls.insert(seg_controls.end(), u.begin(), u.end());
+        seg_states.insert(seg_states.end(), next.begin(), next.end());
+        ++steps;
+        x.swap(next);
+      }
+      const Eigen::Index samples = std::max<Eigen::Index>(0, steps - warmup);
+      out.segments.push_back(make_segment(seg_states, seg_controls, ds, du, escaped));
+      collected += samples;
+      if (escaped) {
+        ++out.restarts;
+        if (samples == 0 && ++fruitless > options.max_restarts) {
+          out.complete = false;
+          return out;
+        }
+      }
     }
   }
   out.complete = true;
-  const Dataset all = dataset_from_trajectory(spec, states, controls);
+  const Dataset all = dataset_from_segments(spec, out.segments);
   out.train.features = all.features.leftCols(options.train_points);
   out.train.targets = all.targets.leftCols(options.train_points);
   out.test.features = all.features.rightCols(options.test_points);
   out.test.targets = all.targets.rightCols(options.test_points);
-  out.states = std::move(states);
-  out.controls = std::move(controls);
   return out;
 }
 

@@ -41,7 +41,7 @@ KeyRecorder record(S s) {
 TEST(VisitFields, FeatureSpecKeys) {
   EXPECT_EQ(record(ngrc::FeatureSpec{}).keys,
             (std::vector<std::string>{"observed", "outputs", "taps", "skip", "orders", "constant",
-                                      "constant_value"}));
+                                      "constant_value", "terms", "increment"}));
 }
 
 TEST(VisitFields, AlphaSearchOptionsKeys) {
@@ -53,7 +53,8 @@ TEST(VisitFields, AlphaSearchOptionsKeys) {
 TEST(VisitFields, TrainingDataOptionsKeysAndCaps) {
   const auto r = record(ngrc::TrainingDataOptions{});
   EXPECT_EQ(r.keys, (std::vector<std::string>{"points", "test_points", "sigma_u", "noise",
-                                              "max_restarts", "escape", "escape_bound"}));
+                                              "max_restarts", "escape", "escape_bound", "on_escape",
+                                              "box_lower", "box_upper"}));
   EXPECT_EQ(r.limits[0].max, ngrc::kMaxTrainPoints);
   EXPECT_EQ(r.limits[1].max, ngrc::kMaxTestPoints);
   EXPECT_EQ(r.limits[4].max, ngrc::kMaxRestarts);

@@ -313,4 +313,78 @@ TEST(SelectAlpha, TiesGoToTheSmallestAlpha) {
   EXPECT_TRUE(r3.fit.ok());
 }
 
+// ---- collinear features --------------------------------------------------------
+
+// Features 0..4 with row 3 = 2.5 row 1 - row 0 and row 4 = 0: two relations,
+// each expressing its earliest feature through later ones, found even when
+// the rows differ in scale by 1e6.
+TEST(CollinearFeatures, NamesTheExactRelations) {
+  Eigen::MatrixXd o = gaussian(5, 40, 21);
+  o.row(0) *= 1e-3;
+  o.row(2) *= 1e3;
+  o.row(3) = 2.5 * o.row(1) - o.row(0);
+  o.row(4).setZero();
+  const Eigen::MatrixXd y = gaussian(1, 40, 22);
+  const auto fit = ngrc::fit_ridge(o, y, 0.0);
+  ASSERT_EQ(fit.status, FitStatus::rank_deficient);
+  EXPECT_EQ(fit.rank, 3);
+  ASSERT_EQ(fit.relations.size(), 2U);
+  // Row echelon over the pivots 0 and 4: f0 = 2.5 f1 - f3, and f4 = 0.
+  const auto& r0 = fit.relations[0];
+  EXPECT_EQ(r0.feature, 0);
+  ASSERT_EQ(r0.terms.size(), 2U);
+  EXPECT_EQ(r0.terms[0].first, 1);
+  EXPECT_NEAR(r0.terms[0].second, 2.5, 1e-9);  // f0 is 1e-3 of f1, f3: cancellation
+  EXPECT_EQ(r0.terms[1].first, 3);
+  EXPECT_NEAR(r0.terms[1].second, -1.0, 1e-9);
+  EXPECT_EQ(fit.relations[1].feature, 4);
+  EXPECT_TRUE(fit.relations[1].terms.empty());
+  const std::vector<std::string> names{"a", "b", "c", "d", "e"};
+  EXPECT_EQ(r0.describe(names), "a = 2.5 * b - 1 * d");
+  EXPECT_EQ(fit.relations[1].describe(names), "e = 0");
+  EXPECT_EQ(r0.describe({}), "feature 0 = 2.5 * feature 1 - 1 * feature 3");
+}
+
+TEST(CollinearFeatures, FewerSamplesThanFeaturesNameNoRelation) {
+  const auto fit = ngrc::fit_ridge(gaussian(7, 6, 23), gaussian(1, 6, 24), 0.0);
+  ASSERT_EQ(fit.status, FitStatus::rank_deficient);
+  EXPECT_TRUE(fit.relations.empty());
+  // A full-rank design has none either.
+  EXPECT_TRUE(ngrc::fit_ridge(gaussian(3, 20, 25), gaussian(1, 20, 26), 0.0).relations.empty());
+}
+
+// ---- NRMSE -----------------------------------------------------------------------
+
+TEST(PredictionNrmse, IsRmseOverTheStandardDeviationPerOutputAndPooled) {
+  Eigen::MatrixXd o(1, 4);
+  o << 1.0, 1.0, 1.0, 1.0;
+  Eigen::MatrixXd y(2, 4);
+  y << 1.0, 3.0, 1.0, 3.0,  // mean 2, std 1
+      0.0, 0.0, 0.0, 4.0;   // mean 1, std sqrt(3)
+  Eigen::MatrixXd w(2, 1);
+  w << 2.0, 1.0;  // residuals: -1, 1, -1, 1 and 1, 1, 1, -3
+  const auto e = ngrc::prediction_nrmse(w, o, y);
+  ASSERT_EQ(e.per_output.size(), 2U);
+  EXPECT_DOUBLE_EQ(e.per_output[0], 1.0);
+  EXPECT_DOUBLE_EQ(e.per_output[1], 1.0);  // rmse sqrt(3) / std sqrt(3)
+  EXPECT_DOUBLE_EQ(e.pooled, std::sqrt((4.0 + 12.0) / (4.0 + 12.0)));
+  // Zero spread: 0 when exact, inf otherwise.
+  const Eigen::MatrixXd flat = Eigen::MatrixXd::Constant(1, 4, 2.0);
+  EXPECT_EQ(ngrc::prediction_nrmse(w.topRows(1), o, flat).pooled, 0.0);
+  EXPECT_TRUE(std::isinf(ngrc::prediction_nrmse(w.bottomRows(1), o, flat).pooled));
+  EXPECT_TRUE(ngrc::prediction_nrmse(w, o, Eigen::MatrixXd(2, 0)).per_output.empty());
+}
+
+TEST(PredictionNrmse, AnExactFitIsAtRoundingLevel) {
+  const ngrc::HenonMap henon({}, false);
+  ngrc::TrainingDataOptions opt;
+  opt.train_points = 50;
+  opt.test_points = 50;
+  ngrc::Rng rng(31);
+  const auto d = ngrc::generate_training_data(henon, {}, opt, rng);
+  const auto fit = ngrc::fit_ridge(d.train.features, d.train.targets, 0.0);
+  ASSERT_TRUE(fit.ok());
+  EXPECT_LT(ngrc::prediction_nrmse(fit.weights, d.test.features, d.test.targets).pooled, 1e-14);
+}
+
 }  // namespace

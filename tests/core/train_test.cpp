@@ -3,7 +3,10 @@
 #include "ngrc/core/train.hpp"
 
 #include <gtest/gtest.h>
+#include <algorithm>
 #include <cmath>
+#include <memory>
+#include <nlohmann/json.hpp>
 
 #include "ngrc/core/error.hpp"
 #include "ngrc/core/plants/henon.hpp"
@@ -16,6 +19,35 @@ using ngrc::TrainOptions;
 using ngrc::TrainStatus;
 
 const ngrc::HenonMap kHenon({}, false);
+
+// The Lozi map (Lozi 1978), x' = 1 - a |x| + y + u, y' = b x: piecewise
+// linear, so no polynomial represents it. The built-in "lozi" when it is
+// registered, else this test-local one.
+class TestLozi final : public ngrc::PlantBase<TestLozi> {
+ public:
+  static ngrc::PlantInfo describe() {
+    return {.name = "train-test-lozi",
+            .summary = "x' = 1 - a |x| + y + u,  y' = b x",
+            .reference = "Lozi, J. Phys. Colloq. 39, C5-9 (1978)",
+            .states = {"x", "y"},
+            .controls = {"u"},
+            .control_note = "u on x",
+            .parameters = {{"a", 1.7, "slope"}, {"b", 0.5, "contraction"}},
+            .region = ngrc::Region::box({-1.5, -0.8}, {1.5, 0.8})};
+  }
+  explicit TestLozi(const ngrc::ParameterMap& overrides) : PlantBase(describe(), overrides) {}
+  void step(std::span<const double> x, std::span<const double> u,
+            std::span<double> next) const noexcept override {
+    next[0] = 1.0 - parameter(0) * std::abs(x[0]) + x[1] + u[0];
+    next[1] = parameter(1) * x[0];
+  }
+};
+
+std::unique_ptr<ngrc::Plant> lozi() {
+  const auto names = ngrc::plant_names();
+  if (std::find(names.begin(), names.end(), "lozi") != names.end()) return ngrc::make_plant("lozi");
+  return std::make_unique<TestLozi>(ngrc::ParameterMap{});
+}
 
 void expect_invalid(const TrainOptions& o, const std::string& fragment,
                     const ngrc::Plant& plant = kHenon) {
@@ -51,7 +83,9 @@ TEST(TrainOptions, ValidateNamesTheField) {
 }
 
 TEST(DefaultFeatureSpec, IsThePapersSpecAndOneOutputPerControl) {
-  EXPECT_EQ(ngrc::default_feature_spec(kHenon), ngrc::FeatureSpec{});
+  ngrc::FeatureSpec paper;
+  paper.state_names = {"x", "y"};  // filled from the plant, like state_dim
+  EXPECT_EQ(ngrc::default_feature_spec(kHenon), paper);
   const auto mimo = ngrc::default_feature_spec(*ngrc::make_plant("henon-mimo"));
   EXPECT_EQ(mimo.control_dim, 2);
   EXPECT_EQ(mimo.outputs, (std::vector<int>{0, 1}));
@@ -74,7 +108,7 @@ TEST(TrainModel, PaperDefaultsLearnHenonExactlyAndRecordTheRun) {
   ASSERT_TRUE(r.test_rmse.has_value());
   EXPECT_LT(*r.test_rmse, 1e-14);
   const auto& info = r.model->info();
-  EXPECT_EQ(info.plant, "henon");
+  EXPECT_EQ(info.plant.name, "henon");
   EXPECT_EQ(info.seed, 7U);
   EXPECT_EQ(info.train_points, 10);
   EXPECT_EQ(info.test_points, 50);
@@ -82,7 +116,7 @@ TEST(TrainModel, PaperDefaultsLearnHenonExactlyAndRecordTheRun) {
   EXPECT_EQ(info.alpha, 0.0);
   EXPECT_EQ(info.alpha_mode, "fixed");
   EXPECT_EQ(info.rank, 7);
-  EXPECT_EQ(info.plant_parameters.at("a"), 1.4);
+  EXPECT_EQ(info.plant.parameters.at("a"), 1.4);
   EXPECT_EQ(info.condition_number, r.fit.condition_number);
   EXPECT_NE(r.brief_report().find("trained"), std::string::npos);
 }
@@ -116,6 +150,123 @@ TEST(TrainModel, EscapingEveryTimeIsAStatus) {
   EXPECT_EQ(r.status, TrainStatus::escaped);
   EXPECT_FALSE(r.model.has_value());
   EXPECT_NE(r.brief_report().find("escaped"), std::string::npos);
+}
+
+// ---- rank deficiency ----------------------------------------------------------
+
+// Taps over x and y of the Henon map: y_i = b x_{i-1} exactly, so column y
+// is b times column x[-1] (and every monomial with y is b times one with
+// x[-1]). More points do not help; the report names the relation.
+TEST(TrainModel, StructuralRankDeficiencyNamesTheCollinearFeatures) {
+  TrainOptions o;
+  o.features.taps = 2;  // observed x, y: u, c, x, y, x[-1], y[-1], 10 quadratics
+  o.data.train_points = 200;
+  const auto r = ngrc::train_model(kHenon, o);
+  ASSERT_EQ(r.status, TrainStatus::rank_deficient);
+  ASSERT_FALSE(r.collinear.empty());
+  EXPECT_EQ(r.collinear[0], "y = 0.3 * x[-1]");
+  EXPECT_EQ(static_cast<int>(r.collinear.size()), 16 - r.fit.rank);
+  const std::string report = r.brief_report();
+  EXPECT_NE(report.find("collinear"), std::string::npos) << report;
+  EXPECT_NE(report.find("y = 0.3 * x[-1]"), std::string::npos) << report;
+  EXPECT_EQ(report.find("more points"), std::string::npos) << report;
+  EXPECT_EQ(report.find("use at least"), std::string::npos) << report;
+  // Every relation holds on the data.
+  const auto names = o.features.feature_names(kHenon.state_names());
+  for (const auto& rel : r.fit.relations) {
+    Eigen::RowVectorXd lhs = r.data.train.features.row(rel.feature);
+    for (const auto& [j, c] : rel.terms) lhs -= c * r.data.train.features.row(j);
+    EXPECT_LT(lhs.cwiseAbs().maxCoeff(), 1e-12) << rel.describe(names);
+  }
+}
+
+TEST(TrainModel, TooFewPointsAsksForMorePoints) {
+  TrainOptions o;
+  o.data.train_points = 6;  // 6 samples, 7 features
+  const auto r = ngrc::train_model(kHenon, o);
+  ASSERT_EQ(r.status, TrainStatus::rank_deficient);
+  EXPECT_TRUE(r.collinear.empty());
+  EXPECT_NE(r.brief_report().find("only 6 training points; use at least 7 points or alpha > 0"),
+            std::string::npos)
+      << r.brief_report();
+}
+
+// ---- model quality ---------------------------------------------------------------
+
+TEST(TrainModel, AnExactModelHasRoundingLevelNrmse) {
+  TrainOptions o;
+  o.data.train_points = 100;
+  o.data.test_points = 100;
+  const auto r = ngrc::train_model(kHenon, o);
+  ASSERT_TRUE(r.ok()) << r.brief_report();
+  ASSERT_TRUE(r.train_nrmse && r.test_nrmse);
+  EXPECT_LT(r.train_nrmse->pooled, 1e-14);
+  EXPECT_LT(r.test_nrmse->pooled, 1e-14);
+  ASSERT_EQ(r.test_nrmse->per_output.size(), 1U);
+  EXPECT_NEAR(r.test_nrmse->per_output[0], r.test_nrmse->pooled, 1e-30);  // one output
+  EXPECT_FALSE(r.warning.has_value()) << *r.warning;
+  ASSERT_TRUE(r.model->info().train_nrmse && r.model->info().test_nrmse);
+  EXPECT_EQ(*r.model->info().test_nrmse, r.test_nrmse->pooled);
+  EXPECT_NE(r.brief_report().find("test nrmse"), std::string::npos);
+  // The model file keeps them.
+  const auto back = ngrc::Model::from_json(r.model->to_json(), "model");
+  EXPECT_EQ(back.info().train_nrmse, r.model->info().train_nrmse);
+  EXPECT_EQ(back.info().test_nrmse, r.model->info().test_nrmse);
+}
+
+TEST(TrainModel, LoziWithMonomialsOnlyWarns) {
+  const auto plant = lozi();
+  TrainOptions o;
+  o.features = ngrc::default_feature_spec(*plant);
+  o.data.train_points = 200;
+  o.data.test_points = 200;
+  const auto r = ngrc::train_model(*plant, o);
+  ASSERT_TRUE(r.ok()) << r.brief_report();
+  ASSERT_TRUE(r.warning.has_value()) << r.brief_report();
+  EXPECT_GT(r.test_nrmse->pooled, 10 * o.nrmse_warning);
+  EXPECT_NE(r.warning->find("held-out one-step NRMSE"), std::string::npos) << *r.warning;
+  EXPECT_NE(r.warning->find("do not represent the system"), std::string::npos) << *r.warning;
+  // Without held-out points the training NRMSE alone is conclusive here.
+  o.data.test_points = 0;
+  const auto no_test = ngrc::train_model(*plant, o);
+  ASSERT_TRUE(no_test.warning.has_value());
+  EXPECT_NE(no_test.warning->find("training one-step NRMSE"), std::string::npos);
+  // The threshold is an option.
+  o.data.test_points = 200;
+  o.nrmse_warning = 1.0;
+  EXPECT_FALSE(ngrc::train_model(*plant, o).warning.has_value());
+  o.nrmse_warning = 0.0;
+  expect_invalid(o, "nrmse_warning must be finite and > 0, got 0", *plant);
+}
+
+TEST(TrainModel, HenonWithThePapersFeaturesDoesNotWarn) {
+  TrainOptions o;  // M_train = 10, the paper's features
+  o.data.test_points = 50;
+  const auto r = ngrc::train_model(kHenon, o);
+  ASSERT_TRUE(r.ok());
+  EXPECT_FALSE(r.warning.has_value()) << *r.warning;
+}
+
+// Process noise sigma_d = 1e-2 leaves a held-out NRMSE of about sigma_d /
+// std(x) ~ 0.014 with the exact features: above the default threshold, but
+// explained by the noise, so no warning.
+TEST(TrainModel, ProcessNoiseDoesNotWarnSpuriously) {
+  for (const double sigma : {1e-4, 1e-2}) {
+    for (const int m_train : {10, 30, 1000}) {
+      TrainOptions o;
+      o.data.train_points = m_train;
+      o.data.test_points = 200;
+      o.data.noise_sigma = {sigma, sigma};
+      for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+        o.seed = seed;
+        const auto r = ngrc::train_model(kHenon, o);
+        ASSERT_TRUE(r.ok()) << r.brief_report();
+        EXPECT_FALSE(r.warning.has_value()) << "sigma " << sigma << ", M_train " << m_train
+                                            << ", seed " << seed << ": " << *r.warning;
+        if (sigma == 1e-2) EXPECT_GT(r.test_nrmse->pooled, o.nrmse_warning);
+      }
+    }
+  }
 }
 
 }  // namespace

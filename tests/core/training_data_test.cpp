@@ -1,16 +1,20 @@
-// Training data (Sec. VI A): initial condition uniform in the trapping region,
-// u ~ N(0, sigma_u = 0.1), optional noise d, restart on escape, split into
-// M_train and M_test samples (O_total,i, Y_{i+1}).
+// Training data (Sec. VI A): initial condition uniform in the trapping region
+// (or a given box), u ~ N(0, sigma_u = 0.1), optional noise d, an escape ends
+// a segment (or discards the trajectory), split into M_train and M_test
+// samples (O_total,i, Y_{i+1}).
 #include "ngrc/core/training_data.hpp"
 
 #include <gtest/gtest.h>
 #include <Eigen/Core>
 #include <array>
 #include <cmath>
+#include <stdexcept>
+#include <vector>
 
 #include "ngrc/core/error.hpp"
 #include "ngrc/core/plants/henon.hpp"
 #include "ngrc/core/random.hpp"
+#include "ngrc/core/train.hpp"
 #include "test_helpers.hpp"
 
 namespace {
@@ -30,6 +34,28 @@ ngrc::TrainingData generate(const TrainingDataOptions& o, std::uint64_t seed,
                             const FeatureSpec& spec = {}) {
   ngrc::Rng rng(seed);
   return ngrc::generate_training_data(kHenon, spec, o, rng);
+}
+
+TrainingDataOptions discard() {
+  TrainingDataOptions o;
+  o.on_escape = ngrc::EscapeAction::discard;
+  return o;
+}
+
+// Every state of every segment inside `region`, and X_{i+1} = F(X_i, u_i)
+// within each segment (noise-free).
+void expect_segments_follow_the_map(const ngrc::TrainingData& d, const ngrc::Region& region) {
+  for (std::size_t s = 0; s < d.segments.size(); ++s) {
+    const auto& seg = d.segments[s];
+    ASSERT_EQ(seg.states.rows(), seg.controls.rows() + 1);
+    for (Eigen::Index i = 0; i < seg.states.rows(); ++i) {
+      const std::array<double, 2> p{seg.states(i, 0), seg.states(i, 1)};
+      EXPECT_TRUE(region.contains(p)) << "segment " << s << " state " << i;
+    }
+    for (Eigen::Index i = 0; i < seg.controls.rows(); ++i) {
+      EXPECT_EIGEN_NEAR(seg.states.row(i + 1), henon(seg.states.row(i), seg.controls(i, 0)), 1e-15);
+    }
+  }
 }
 
 void expect_invalid(const TrainingDataOptions& o, const std::string& fragment,
@@ -143,44 +169,53 @@ TEST(DatasetFromTrajectory, ShapesAreChecked) {
 // ---- the data ------------------------------------------------------------------------
 
 TEST(TrainingData, TrajectoryIsTheControlledHenonMapInsideTheTrappingRegion) {
-  TrainingDataOptions o;
-  o.train_points = 10;
-  o.test_points = 50;
-  const auto d = generate(o, 1);
-  ASSERT_TRUE(d.complete);
-  ASSERT_EQ(d.states.rows(), 61);
-  ASSERT_EQ(d.controls.rows(), 60);
-  const ngrc::Region region = ngrc::henon_trapping_region();
-  for (Eigen::Index i = 0; i < d.states.rows(); ++i) {
-    const std::array<double, 2> p{d.states(i, 0), d.states(i, 1)};
-    EXPECT_TRUE(region.contains(p)) << "state " << i;
+  for (const auto& o0 : {TrainingDataOptions{}, discard()}) {
+    TrainingDataOptions o = o0;
+    o.train_points = 10;
+    o.test_points = 50;
+    const auto d = generate(o, 1);
+    ASSERT_TRUE(d.complete);
+    Eigen::Index steps = 0;
+    for (const auto& seg : d.segments) steps += seg.controls.rows();
+    EXPECT_EQ(steps, 60);  // k = 1: one sample per step
+    expect_segments_follow_the_map(d, ngrc::henon_trapping_region());
   }
-  for (Eigen::Index i = 0; i < d.controls.rows(); ++i) {
-    // Noise-free: X_{i+1} = F(X_i, u_i) exactly (same operations).
-    EXPECT_EIGEN_NEAR(d.states.row(i + 1), henon(d.states.row(i), d.controls(i, 0)), 1e-15);
-  }
+  const auto kept = generate(
+      [] {
+        auto o = discard();
+        o.test_points = 50;
+        return o;
+      }(),
+      1);
+  ASSERT_EQ(kept.segments.size(), 1U);
+  EXPECT_EQ(kept.segments[0].states.rows(), 61);
 }
 
 TEST(TrainingData, SamplesArePaperFeaturesAndNextX) {
   TrainingDataOptions o;
   o.train_points = 10;
   o.test_points = 5;
+  o.sigma_u = 0.3;  // several segments
   const auto d = generate(o, 2);
   ASSERT_EQ(d.train.size(), 10);
   ASSERT_EQ(d.test.size(), 5);
   ASSERT_EQ(d.train.features.rows(), 7);
   ASSERT_EQ(d.train.targets.rows(), 1);
+  EXPECT_GT(d.segments.size(), 1U);
   for (int i = 0; i < 15; ++i) {
     const auto& set = i < 10 ? d.train : d.test;
     const int col = i < 10 ? i : i - 10;
-    const double x = d.states(i, 0);
-    const double y = d.states(i, 1);
+    const auto [s, row] = d.sample_origin(i);
+    const auto& seg = d.segments[static_cast<std::size_t>(s)];
+    const double x = seg.states(row, 0);
+    const double y = seg.states(row, 1);
     Eigen::VectorXd expected(7);
-    expected << d.controls(i, 0), 1.0, x, y, x * x, x * y, y * y;
+    expected << seg.controls(row, 0), 1.0, x, y, x * x, x * y, y * y;
     SCOPED_TRACE("sample " + std::to_string(i));
     EXPECT_EIGEN_NEAR(set.features.col(col), expected, 0.0);
-    EXPECT_EQ(set.targets(0, col), d.states(i + 1, 0));
+    EXPECT_EQ(set.targets(0, col), seg.states(row + 1, 0));
   }
+  EXPECT_THROW((void)d.sample_origin(15), std::out_of_range);
 }
 
 TEST(TrainingData, PerturbationsAreNormalWithSigmaU) {
@@ -198,10 +233,12 @@ TEST(TrainingData, PerturbationsAreNormalWithSigmaU) {
   ngrc::Rng rng(5);
   for (int t = 0; t < 300; ++t) {
     const auto d = ngrc::generate_training_data(*inert, {}, o, rng);
-    for (Eigen::Index i = 0; i < d.controls.rows(); ++i) {
-      sum += d.controls(i, 0);
-      sum2 += d.controls(i, 0) * d.controls(i, 0);
-      ++n;
+    for (const auto& seg : d.segments) {
+      for (Eigen::Index i = 0; i < seg.controls.rows(); ++i) {
+        sum += seg.controls(i, 0);
+        sum2 += seg.controls(i, 0) * seg.controls(i, 0);
+        ++n;
+      }
     }
   }
   EXPECT_EQ(n, 3000);
@@ -215,7 +252,7 @@ TEST(TrainingData, ZeroSigmaUGivesNoPerturbation) {
   TrainingDataOptions o;
   o.sigma_u = 0.0;
   const auto d = generate(o, 3);
-  EXPECT_EQ(d.controls.cwiseAbs().maxCoeff(), 0.0);
+  for (const auto& seg : d.segments) EXPECT_EQ(seg.controls.cwiseAbs().maxCoeff(), 0.0);
 }
 
 TEST(TrainingData, ProcessNoiseIsAddedToEveryComponent) {
@@ -226,39 +263,43 @@ TEST(TrainingData, ProcessNoiseIsAddedToEveryComponent) {
   const auto d = generate(o, 4);
   ASSERT_TRUE(d.complete);
   Eigen::Vector2d sum2 = Eigen::Vector2d::Zero();
-  for (Eigen::Index i = 0; i < d.controls.rows(); ++i) {
-    const Eigen::RowVector2d noise = d.states.row(i + 1) - henon(d.states.row(i), 0.0);
-    sum2 += noise.cwiseAbs2().transpose();
+  double n = 0.0;
+  for (const auto& seg : d.segments) {
+    for (Eigen::Index i = 0; i < seg.controls.rows(); ++i) {
+      const Eigen::RowVector2d noise = seg.states.row(i + 1) - henon(seg.states.row(i), 0.0);
+      sum2 += noise.cwiseAbs2().transpose();
+      n += 1.0;
+    }
   }
-  const double n = static_cast<double>(d.controls.rows());
+  EXPECT_EQ(n, 400.0);
   // Sample standard deviation within ~5 standard errors (sigma/sqrt(2n)).
   EXPECT_NEAR(std::sqrt(sum2(0) / n), 1e-3, 5.0 * 1e-3 / std::sqrt(2 * n));
   EXPECT_NEAR(std::sqrt(sum2(1) / n), 2e-3, 5.0 * 2e-3 / std::sqrt(2 * n));
 }
 
 TEST(TrainingData, EscapedTrajectoriesRestartFromANewInitialCondition) {
-  // sigma_u = 0.5 pushes most trajectories out of the trapping region; the
-  // kept one nevertheless stays inside, and the discarded ones are counted.
-  TrainingDataOptions o;
-  o.sigma_u = 0.5;
-  const auto d = generate(o, 6);
-  ASSERT_TRUE(d.complete);
-  EXPECT_GT(d.restarts, 0);
-  const ngrc::Region region = ngrc::henon_trapping_region();
-  for (Eigen::Index i = 0; i < d.states.rows(); ++i) {
-    const std::array<double, 2> p{d.states(i, 0), d.states(i, 1)};
-    EXPECT_TRUE(region.contains(p));
+  // sigma_u = 0.5 pushes most trajectories out of the trapping region; what
+  // is kept nevertheless stays inside, and the escapes are counted.
+  for (const auto& o0 : {TrainingDataOptions{}, discard()}) {
+    TrainingDataOptions o = o0;
+    o.sigma_u = 0.5;
+    const auto d = generate(o, 6);
+    ASSERT_TRUE(d.complete);
+    EXPECT_GT(d.restarts, 0);
+    expect_segments_follow_the_map(d, ngrc::henon_trapping_region());
   }
 }
 
 TEST(TrainingData, GivingUpIsReportedAsIncomplete) {
-  TrainingDataOptions o;
-  o.sigma_u = 10.0;  // every trajectory escapes
-  o.max_restarts = 3;
-  const auto d = generate(o, 7);
-  EXPECT_FALSE(d.complete);
-  EXPECT_EQ(d.restarts, 4);
-  EXPECT_EQ(d.train.size(), 0);
+  for (const auto& o0 : {TrainingDataOptions{}, discard()}) {
+    TrainingDataOptions o = o0;
+    o.sigma_u = 10.0;  // every trajectory escapes at once
+    o.max_restarts = 3;
+    const auto d = generate(o, 7);
+    EXPECT_FALSE(d.complete);
+    EXPECT_EQ(d.restarts, 4);
+    EXPECT_EQ(d.train.size(), 0);
+  }
 }
 
 TEST(TrainingData, SameSeedGivesBitIdenticalData) {
@@ -268,11 +309,255 @@ TEST(TrainingData, SameSeedGivesBitIdenticalData) {
   const auto a = generate(o, 99);
   const auto b = generate(o, 99);
   const auto c = generate(o, 100);
-  EXPECT_EQ(a.states, b.states);
-  EXPECT_EQ(a.controls, b.controls);
+  ASSERT_EQ(a.segments.size(), b.segments.size());
+  for (std::size_t s = 0; s < a.segments.size(); ++s) {
+    EXPECT_EQ(a.segments[s].states, b.segments[s].states);
+    EXPECT_EQ(a.segments[s].controls, b.segments[s].controls);
+  }
   EXPECT_EQ(a.train.features, b.train.features);
   EXPECT_EQ(a.test.targets, b.test.targets);
-  EXPECT_NE(a.states, c.states);
+  EXPECT_NE(a.segments[0].states, c.segments[0].states);
+}
+
+// ---- segments ------------------------------------------------------------------------
+
+// Regression (issue 7): `ngrc train --points 150` at the paper's sigma_u = 0.1
+// failed ("100001 trajectories escaped"): an escape threw away the whole
+// trajectory, so a run of M steps had to survive all of them. With segments,
+// long data sets are routine.
+TEST(TrainingSegments, LongDataSetsAtThePapersSigmaU) {
+  TrainingDataOptions o;
+  o.train_points = 20000;
+  o.test_points = 1000;
+  o.max_restarts = 100;  // counts only escapes that add no sample
+  const auto d = generate(o, 1);
+  ASSERT_TRUE(d.complete);
+  EXPECT_EQ(d.train.size(), 20000);
+  EXPECT_EQ(d.test.size(), 1000);
+  EXPECT_GT(d.restarts, 100);  // hundreds of escapes, each keeping its prefix
+  EXPECT_EQ(static_cast<int>(d.segments.size()), d.restarts + 1);
+  // The old rule cannot do 150 points.
+  auto old = discard();
+  old.train_points = 150;
+  old.max_restarts = 10000;
+  EXPECT_FALSE(generate(old, 1).complete);
+}
+
+// The first segment is the prefix of the first trajectory, up to (not
+// including) the state that escaped: the same draws as the paper's rule, with
+// the data before the escape kept.
+TEST(TrainingSegments, AnEscapeKeepsThePrefix) {
+  TrainingDataOptions o;
+  o.train_points = 500;
+  const auto d = generate(o, 11);
+  ASSERT_TRUE(d.complete);
+  ASSERT_GT(d.segments.size(), 1U);
+  ASSERT_TRUE(d.segments[0].escaped);
+  EXPECT_FALSE(d.segments.back().escaped);
+  // Replay the first trajectory by hand.
+  ngrc::Rng rng(11);
+  const ngrc::Region region = ngrc::henon_trapping_region();
+  std::array<double, 2> x{};
+  region.sample(rng, x);
+  std::vector<std::array<double, 2>> states{x};
+  std::vector<double> controls;
+  for (;;) {
+    const double u = rng.normal(0.1);
+    const std::array<double, 2> next{1.0 - 1.4 * x[0] * x[0] + x[1] + u, 0.3 * x[0]};
+    if (!region.contains(next)) break;
+    controls.push_back(u);
+    states.push_back(next);
+    x = next;
+  }
+  const auto& first = d.segments[0];
+  ASSERT_EQ(first.states.rows(), static_cast<Eigen::Index>(states.size()));
+  ASSERT_GT(first.controls.rows(), 0);
+  for (std::size_t i = 0; i < states.size(); ++i) {
+    EXPECT_EQ(first.states(static_cast<Eigen::Index>(i), 0), states[i][0]) << i;
+    EXPECT_EQ(first.states(static_cast<Eigen::Index>(i), 1), states[i][1]) << i;
+  }
+  for (std::size_t i = 0; i < controls.size(); ++i) {
+    EXPECT_EQ(first.controls(static_cast<Eigen::Index>(i), 0), controls[i]);
+  }
+  // Its samples lead the training set.
+  const auto alone = ngrc::dataset_from_trajectory(FeatureSpec{}, first.states, first.controls);
+  EXPECT_EQ(d.train.features.leftCols(alone.size()), alone.features);
+}
+
+// Delay taps never span a boundary: the data set of two segments is the two
+// data sets built separately, side by side, bit for bit; a segment no longer
+// than the delay line adds nothing.
+TEST(TrainingSegments, TapsNeverSpanABoundary) {
+  FeatureSpec spec;
+  spec.taps = 3;
+  spec.skip = 2;  // four warm-up steps per segment
+  ngrc::TrainingSegment a;
+  ngrc::TrainingSegment b;
+  ngrc::TrainingSegment short_one;
+  a.states.resize(9, 2);
+  a.controls.resize(8, 1);
+  b.states.resize(7, 2);
+  b.controls.resize(6, 1);
+  short_one.states.resize(5, 2);  // 4 steps: all warm-up
+  short_one.controls.resize(4, 1);
+  for (int i = 0; i < 9; ++i) a.states.row(i) << 0.1 * i, -0.05 * i * i;
+  for (int i = 0; i < 8; ++i) a.controls(i, 0) = 1.0 + i;
+  for (int i = 0; i < 7; ++i) b.states.row(i) << 5.0 - i, 0.3 * i;
+  for (int i = 0; i < 6; ++i) b.controls(i, 0) = -2.0 * i;
+  short_one.states.setConstant(9.0);
+  short_one.controls.setConstant(9.0);
+  const auto da = ngrc::dataset_from_trajectory(spec, a.states, a.controls);
+  const auto db = ngrc::dataset_from_trajectory(spec, b.states, b.controls);
+  ASSERT_EQ(da.size(), 4);
+  ASSERT_EQ(db.size(), 2);
+  const auto both = ngrc::dataset_from_segments(spec, {a, short_one, b});
+  ASSERT_EQ(both.size(), 6);
+  EXPECT_EQ(both.features.leftCols(4), da.features);
+  EXPECT_EQ(both.features.rightCols(2), db.features);
+  EXPECT_EQ(both.targets.leftCols(4), da.targets);
+  EXPECT_EQ(both.targets.rightCols(2), db.targets);
+  EXPECT_EQ(ngrc::dataset_from_segments(spec, {short_one}).size(), 0);
+  // Building over the joined trajectory would have mixed them: four more
+  // samples, whose taps reach back into a.
+  Eigen::MatrixXd joined_states(15, 2);
+  joined_states << a.states.topRows(8), b.states;
+  Eigen::MatrixXd joined_controls(14, 1);
+  joined_controls << a.controls, b.controls;
+  EXPECT_EQ(ngrc::dataset_from_trajectory(spec, joined_states, joined_controls).size(), 10);
+  // Shapes are checked per segment.
+  b.controls.resize(5, 1);
+  EXPECT_THROW((void)ngrc::dataset_from_segments(spec, {a, b}), InputError);
+}
+
+// The generator's train and test sets are exactly dataset_from_segments of
+// its segments, with delay taps (k = 2, s = 2) and many escapes.
+TEST(TrainingSegments, GeneratedDataAreTheUnionOfTheSegments) {
+  FeatureSpec spec;
+  spec.taps = 2;
+  spec.skip = 2;
+  TrainingDataOptions o;
+  o.train_points = 300;
+  o.test_points = 100;
+  o.sigma_u = 0.2;
+  const auto d = generate(o, 12, spec);
+  ASSERT_TRUE(d.complete);
+  EXPECT_EQ(d.warmup, 2);
+  ASSERT_GT(d.segments.size(), 5U);
+  const auto all = ngrc::dataset_from_segments(spec, d.segments);
+  ASSERT_EQ(all.size(), 400);
+  EXPECT_EQ(all.features.leftCols(300), d.train.features);
+  EXPECT_EQ(all.targets.rightCols(100), d.test.targets);
+  // Every segment but the last ended in an escape; the last stops at 400.
+  for (std::size_t s = 0; s + 1 < d.segments.size(); ++s) EXPECT_TRUE(d.segments[s].escaped);
+  EXPECT_GE(d.segments.back().controls.rows(), d.warmup + 1);
+}
+
+// The paper's rule (on_escape = discard) keeps the random stream of the code
+// before segments existed: these weights were recorded from it (commit
+// cb00cdc) and must stay bit-identical.
+TEST(TrainingSegments, DiscardReproducesThePapersStream) {
+  // M_train = 100, M_test = 20, seed 7: the paper's features, then two taps
+  // with process noise and the divergence test.
+  const std::vector<double> paper{
+      0x1.0000000000004p+0,  0x1.0000000000002p+0,   0x1.09563fefc1ef9p-52, 0x1.ffffffffffffep-1,
+      -0x1.6666666666666p+0, -0x1.71ece05f466e4p-51, 0x1.647dd92545793p-49};
+  const std::vector<double> noisy{
+      0x1.006017de798e8p+0, 0x1.ffa0bd89fe1b7p-1,   0x1.10379052be323p-17, 0x1.d8c993690419cp-1,
+      0x1.8b0fd52a526d1p-6, -0x1.f6e51585985a1p-13, -0x1.666b0cf15b182p+0, -0x1.b1c0cd5d60fe7p-3,
+      0x1.031ece3faf332p-4, 0x1.306806400b21dp-12,  -0x1.7033378a8f0c3p+6, 0x1.b924687383811p+5,
+      0x1.6de4ad09b266fp-3, -0x1.0847d4a38e6a1p+3,  -0x1.bef4c2cb9f6aap-5, 0x1.ca370a055a5c7p-7};
+  for (int variant = 0; variant < 2; ++variant) {
+    SCOPED_TRACE("variant " + std::to_string(variant));
+    ngrc::TrainOptions o;
+    o.features = ngrc::default_feature_spec(kHenon);
+    o.data.on_escape = ngrc::EscapeAction::discard;
+    o.data.train_points = 100;
+    o.data.test_points = 20;
+    o.seed = 7;
+    if (variant == 1) {
+      o.data.noise_sigma = {1e-3, 1e-3};
+      o.features.taps = 2;
+      o.data.escape = ngrc::EscapeTest::diverge;
+      o.data.escape_bound = 2.0;
+    }
+    const auto r = ngrc::train_model(kHenon, o);
+    ASSERT_TRUE(r.ok()) << r.brief_report();
+    EXPECT_EQ(r.data.restarts, variant == 0 ? 10368 : 139);
+    ASSERT_EQ(r.data.segments.size(), 1U);
+    const auto& expected = variant == 0 ? paper : noisy;
+    ASSERT_EQ(r.fit.weights.cols(), static_cast<Eigen::Index>(expected.size()));
+    for (std::size_t j = 0; j < expected.size(); ++j) {
+      EXPECT_EQ(r.fit.weights(0, static_cast<Eigen::Index>(j)), expected[j]) << "weight " << j;
+    }
+    EXPECT_EQ(*r.test_rmse, variant == 0 ? 0x1.6a0e40c7b9e7bp-51 : 0x1.dbf0adb7cf863p-11);
+  }
+}
+
+TEST(TrainingSegments, TheBoxOverridesTheRegionForStartsAndEscapes) {
+  // A box well inside the attractor: starts from the trapping region would
+  // fall outside it, and the attractor leaves it all the time.
+  TrainingDataOptions o;
+  o.box_lower = {-0.5, -0.2};
+  o.box_upper = {0.6, 0.25};
+  o.train_points = 200;
+  const auto d = generate(o, 13);
+  ASSERT_TRUE(d.complete);
+  EXPECT_GT(d.restarts, 10);
+  const ngrc::Region box = ngrc::Region::box(o.box_lower, o.box_upper);
+  expect_segments_follow_the_map(d, box);
+  for (const auto& seg : d.segments) {
+    const std::array<double, 2> start{seg.states(0, 0), seg.states(0, 1)};
+    EXPECT_TRUE(box.contains(start));
+  }
+  // The same with the paper's rule: the one kept trajectory stays inside.
+  o.on_escape = ngrc::EscapeAction::discard;
+  o.train_points = 5;
+  const auto kept = generate(o, 13);
+  ASSERT_TRUE(kept.complete);
+  expect_segments_follow_the_map(kept, box);
+  // Without the region test only divergence ends a segment: the states leave
+  // the box, the starts are still drawn from it.
+  o = {};
+  o.box_lower = {-0.5, -0.2};
+  o.box_upper = {0.6, 0.25};
+  o.escape = ngrc::EscapeTest::diverge;
+  o.train_points = 200;
+  const auto loose = generate(o, 13);
+  ASSERT_TRUE(loose.complete);
+  bool left = false;
+  for (const auto& seg : loose.segments) {
+    const std::array<double, 2> start{seg.states(0, 0), seg.states(0, 1)};
+    EXPECT_TRUE(box.contains(start));
+    for (Eigen::Index i = 0; i < seg.states.rows(); ++i) {
+      const std::array<double, 2> p{seg.states(i, 0), seg.states(i, 1)};
+      left = left || !box.contains(p);
+    }
+  }
+  EXPECT_TRUE(left);
+}
+
+TEST(TrainingSegments, BadBoxesAreRefusedNamingTheKey) {
+  TrainingDataOptions o;
+  o.box_lower = {-1.0};
+  o.box_upper = {1.0};
+  expect_invalid(o, "box_lower needs 2 values (one per state component of 'henon': x, y), got 1");
+  o.box_lower = {-1.0, -1.0};
+  expect_invalid(o, "box_upper needs 2 values");
+  o.box_upper = {1.0, -1.0};
+  expect_invalid(o,
+                 "box_lower must be below box_upper in every component, got -1 >= -1 for "
+                 "component 1 (y)");
+  o.box_upper = {1.0, NAN};
+  expect_invalid(o, "box_upper must be finite, got nan");
+  o.box_upper = {};
+  expect_invalid(o, "box_lower and box_upper go together, got 2 and 0 values");
+  EXPECT_THROW((void)ngrc::enum_from_name<ngrc::EscapeAction>("drop"), InputError);
+  try {
+    (void)ngrc::enum_from_name<ngrc::EscapeAction>("drop");
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("drop"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("segment"), std::string::npos) << e.what();
+  }
 }
 
 TEST(TrainingData, DelayTapsSpendTheirWarmupBeforeTheFirstSample) {
@@ -281,22 +566,25 @@ TEST(TrainingData, DelayTapsSpendTheirWarmupBeforeTheFirstSample) {
   FeatureSpec spec;
   spec.observed = {0};
   spec.taps = 2;
-  TrainingDataOptions o;
+  TrainingDataOptions o = discard();
   o.train_points = 10;
   const auto d = generate(o, 8, spec);
   ASSERT_TRUE(d.complete);
-  ASSERT_EQ(d.states.rows(), 12);
+  ASSERT_EQ(d.segments.size(), 1U);
+  const auto& states = d.segments[0].states;
+  const auto& controls = d.segments[0].controls;
+  ASSERT_EQ(states.rows(), 12);
   ASSERT_EQ(d.train.size(), 10);
   for (int j = 0; j < 10; ++j) {
     const int i = j + 1;
-    const double x = d.states(i, 0);
-    const double xm = d.states(i - 1, 0);
+    const double x = states(i, 0);
+    const double xm = states(i - 1, 0);
     Eigen::VectorXd expected(7);
-    expected << d.controls(i, 0), 1.0, x, xm, x * x, x * xm, xm * xm;
+    expected << controls(i, 0), 1.0, x, xm, x * x, x * xm, xm * xm;
     EXPECT_EIGEN_NEAR(d.train.features.col(j), expected, 0.0);
-    EXPECT_EQ(d.train.targets(0, j), d.states(i + 1, 0));
+    EXPECT_EQ(d.train.targets(0, j), states(i + 1, 0));
     // Why two taps of x suffice: y_i = b x_{i-1} on the noise-free plant.
-    EXPECT_DOUBLE_EQ(d.states(i, 1), 0.3 * xm);
+    EXPECT_DOUBLE_EQ(states(i, 1), 0.3 * xm);
   }
 }
 

@@ -12,6 +12,12 @@
 // design matrix. Its numerical rank and the 1-norm condition number of its R
 // factor are reported; for alpha = 0 a rank-deficient design is the status
 // rank_deficient and no weights are returned.
+//
+// A rank-deficient design with at least as many samples as features has
+// collinear features: some column of O^T is a linear combination of others in
+// every sample, e.g. with taps over x and y of the Henon map, y_i = b x_{i-1}
+// makes column y equal to b times column x[-1]. collinear_features() finds
+// those relations from the null space of the column-scaled design.
 #pragma once
 
 #include <Eigen/Core>
@@ -19,6 +25,7 @@
 #include <string>
 #include <string_view>
 #include <utility>
+#include <vector>
 
 #include "ngrc/core/enum_names.hpp"
 #include "ngrc/core/fields.hpp"
@@ -44,6 +51,16 @@ struct EnumNames<FitStatus> {
   return enum_name(status);
 }
 
+/// A linear relation among the features that holds in every sample, to
+/// rounding: feature `feature` = sum of coefficient * feature j over `terms`.
+/// No terms: the feature is zero in every sample.
+struct FeatureRelation {
+  int feature = 0;
+  std::vector<std::pair<int, double>> terms;  ///< (feature index, coefficient)
+  /// "y = 0.3 * x[-1]", with `names` the feature names (index j if absent).
+  [[nodiscard]] std::string describe(const std::vector<std::string>& names) const;
+};
+
 struct RidgeFit {
   FitStatus status = FitStatus::no_data;
   Eigen::MatrixXd weights;  ///< d_out x n_features; empty unless status == ok
@@ -54,6 +71,10 @@ struct RidgeFit {
   double alpha = 0.0;
   int samples = 0;
   double train_rmse = 0.0;  ///< RMSE of W O against Y on the training samples
+  /// rank_deficient with samples >= features: the collinear features
+  /// (collinear_features), one relation per missing rank. Empty when there are
+  /// fewer samples than features (then more samples are the remedy).
+  std::vector<FeatureRelation> relations;
   [[nodiscard]] bool ok() const { return status == FitStatus::ok; }
   /// One line, e.g. "ok: rank 7/7, cond 3.1e+02, alpha 0, rmse 1.2e-16".
   [[nodiscard]] std::string brief_report() const;
@@ -69,6 +90,29 @@ struct RidgeFit {
 [[nodiscard]] double prediction_rmse(const Eigen::MatrixXd& weights,
                                      const Eigen::MatrixXd& features,
                                      const Eigen::MatrixXd& targets);
+
+/// The relations behind a rank gap of `gap` in the design O^T (features is
+/// n x M). Each column of O^T is scaled to unit norm (a zero column stays
+/// zero); the right singular vectors of the `gap` smallest singular values
+/// span the null space N. N^T is brought to reduced row echelon form with the
+/// pivots taken in feature order, so every relation expresses its earliest
+/// feature through later ones ("y = 0.3 * x[-1]", not "x[-1] = 3.33 * y"), and
+/// entries below 1e-8 (relative, in the scaled columns) are dropped.
+[[nodiscard]] std::vector<FeatureRelation> collinear_features(const Eigen::MatrixXd& features,
+                                                              int gap);
+
+/// One-step prediction error relative to the spread of the data: per output
+/// q, NRMSE_q = RMSE_q / std_q with std_q the (population) standard deviation
+/// of target q over the samples, and pooled = sqrt(sum (W O - Y)^2 / sum
+/// (Y - mean)^2) over all outputs. A target of zero spread gives 0 if it is
+/// predicted exactly, else inf.
+struct PredictionNrmse {
+  std::vector<double> per_output;
+  double pooled = 0.0;
+};
+[[nodiscard]] PredictionNrmse prediction_nrmse(const Eigen::MatrixXd& weights,
+                                               const Eigen::MatrixXd& features,
+                                               const Eigen::MatrixXd& targets);
 
 /// Caps of AlphaSearchOptions: the grid has points_per_decade per decade over
 /// at most 300 decades, and each refinement step is one solve.

@@ -1,6 +1,23 @@
 // Training a model end to end: generate data from a plant (Sec. VI A), fit the
 // ridge weights (Appendix) with a fixed alpha or one selected on the test set,
 // and wrap them with the spec into a Model (Eq. 14-15).
+//
+// Model quality: the one-step NRMSE (ridge.hpp, prediction_nrmse) on the
+// training and the held-out samples. The features fail to represent the
+// system (e.g. the Lozi map's |x| with monomials only) when the held-out
+// pooled NRMSE exceeds
+//
+//     bound = max( nrmse_warning,  3 sqrt(1 + n / M_train) * NRMSE_noise ),
+//
+// where NRMSE_noise = sqrt( sum_q M sigma_d,q^2 / sum_q,j (Y_qj - mean_q)^2 )
+// is the NRMSE the process noise alone leaves (sigma_d,q of output q; 0
+// without noise), and sqrt(1 + n / M_train) the growth of a least-squares
+// fit's held-out error with n features on M_train points. The default
+// nrmse_warning = 1e-2 is twelve orders above rounding (an exact model scores
+// ~1e-15) and well below a missing term (Lozi with monomials: ~0.1). Without
+// held-out samples the training NRMSE is tested against the same bound: it
+// underestimates the held-out error, so exceeding the bound is conclusive,
+// staying below it is not.
 #pragma once
 
 #include <array>
@@ -8,6 +25,7 @@
 #include <optional>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "ngrc/core/enum_names.hpp"
 #include "ngrc/core/features.hpp"
@@ -25,6 +43,7 @@ struct TrainOptions {
   bool auto_alpha = false;          ///< select alpha on the test set (needs test_points > 0)
   AlphaSearchOptions alpha_search;  ///< how alpha is searched
   std::uint64_t seed = 1;           ///< seeds the data generator
+  double nrmse_warning = 1e-2;      ///< quality warning threshold (see the top of this file)
   /// Throws InputError naming the offending field.
   void validate(const Plant& plant) const;
 };
@@ -53,11 +72,24 @@ struct TrainResult {
   std::optional<Model> model;  ///< present iff status == ok
   RidgeFit fit;
   TrainingData data;
-  std::optional<double> test_rmse;  ///< when test_points > 0
+  std::optional<double> test_rmse;             ///< when test_points > 0
+  std::optional<PredictionNrmse> train_nrmse;  ///< when the fit is ok
+  std::optional<PredictionNrmse> test_nrmse;   ///< when the fit is ok and test_points > 0
+  /// rank_deficient: the collinear features, one relation each ("y = 0.3 *
+  /// x[-1]"), named with the spec's feature names; empty when there are fewer
+  /// training points than features.
+  std::vector<std::string> collinear;
+  /// The quality warning (see the top of this file), once, without "warning:".
+  std::optional<std::string> warning;
   [[nodiscard]] bool ok() const { return status == TrainStatus::ok; }
   /// A one-line description of the outcome.
   [[nodiscard]] std::string brief_report() const;
 };
+
+/// The pooled NRMSE above which the features count as not representing the
+/// system (see the top of this file). `targets` are the samples scored.
+[[nodiscard]] double nrmse_warning_bound(const TrainOptions& options,
+                                         const Eigen::MatrixXd& targets);
 
 /// The features spec the paper uses for `plant`: all state components
 /// observed, component 0 predicted, k = 1, order {2}, c = 1. For a plant with

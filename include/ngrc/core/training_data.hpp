@@ -1,18 +1,26 @@
 // Training and test data for the NG-RC (Sec. VI A):
 //
-//  - the initial condition is drawn uniformly from the plant's sampling
-//    region (for the Henon map, its trapping region);
+//  - the initial condition is drawn uniformly from the sampling region: the
+//    plant's default (for the Henon map, its trapping region) or the box
+//    [box_lower, box_upper] of the options;
 //  - the map is iterated with a random perturbation u_i ~ N(0, sigma_u^2) on
 //    every control input, and optional process noise d_i ~ N(0, sigma_d^2) on
 //    every state component;
-//  - if the state leaves the region (EscapeTest::region, the default) or
-//    diverges (non-finite or beyond escape_bound), the whole dataset is
-//    discarded and a new initial condition is drawn;
-//  - the samples (O_total,i, Y_{i+1}) are split into the first M_train
-//    (training) and the next M_test (test) ones.
+//  - the state escapes when it leaves the region (EscapeTest::region, the
+//    default) or diverges (non-finite or beyond escape_bound). What happens
+//    then is EscapeAction:
+//      segment (default): the escape ends the current segment, which keeps
+//        every state before the escaped one, and a new initial condition
+//        starts the next segment;
+//      discard (the paper's rule): the whole trajectory is thrown away and a
+//        new one is drawn, until one runs the full length without escaping;
+//  - the samples (O_total,i, Y_{i+1}) of all segments, in order, are split
+//    into the first M_train (training) and the next M_test (test) ones.
 //
-// With k > 1 delay taps the first (k-1)s iterations only fill the delay line
-// and produce no sample.
+// With k > 1 delay taps the first (k-1)s iterations of every segment only
+// fill the delay line and produce no sample: the taps never reach across a
+// segment boundary, and a segment no longer than the delay line contributes
+// nothing.
 #pragma once
 
 #include <Eigen/Core>
@@ -29,8 +37,7 @@
 
 namespace ngrc {
 
-/// When a training trajectory counts as escaped (and is discarded whole, with
-/// a new initial condition drawn).
+/// When a training trajectory counts as escaped.
 enum class EscapeTest {
   diverge,  ///< the state is non-finite or beyond escape_bound in some component
   region,   ///< the state leaves the sampling region (or diverges)
@@ -39,6 +46,17 @@ template <>
 struct EnumNames<EscapeTest> {
   static constexpr std::array<std::pair<EscapeTest, std::string_view>, 2> list{
       {{EscapeTest::diverge, "diverge"}, {EscapeTest::region, "region"}}};
+};
+
+/// What an escape does to the data collected so far.
+enum class EscapeAction {
+  segment,  ///< end the segment, keep its samples, start a new one
+  discard,  ///< discard the whole trajectory and start again (Sec. VI A)
+};
+template <>
+struct EnumNames<EscapeAction> {
+  static constexpr std::array<std::pair<EscapeAction, std::string_view>, 2> list{
+      {{EscapeAction::segment, "segment"}, {EscapeAction::discard, "discard"}}};
 };
 
 /// Caps of TrainingDataOptions. One dataset keeps the whole trajectory and
@@ -51,13 +69,21 @@ inline constexpr long long kMaxTrainingValues = 250'000'000;  // 2 GB of doubles
 inline constexpr int kMaxRestarts = 10'000'000;
 
 struct TrainingDataOptions {
-  int train_points = 10;                   ///< M_train
-  int test_points = 0;                     ///< M_test
-  double sigma_u = 0.1;                    ///< standard deviation of the training perturbation u
-  std::vector<double> noise_sigma;         ///< process noise per state component (empty: none)
-  int max_restarts = 100000;               ///< give up after this many escapes
-  EscapeTest escape = EscapeTest::region;  ///< the paper's rule: leaving the region
-  double escape_bound = 1e3;               ///< |X_k| beyond this always counts as escaped
+  int train_points = 10;            ///< M_train
+  int test_points = 0;              ///< M_test
+  double sigma_u = 0.1;             ///< standard deviation of the training perturbation u
+  std::vector<double> noise_sigma;  ///< process noise per state component (empty: none)
+  /// discard: give up after this many escapes. segment: give up after this
+  /// many escapes of segments that added no sample (a segment that adds one
+  /// is progress, so long data sets never run out of restarts).
+  int max_restarts = 100000;
+  EscapeTest escape = EscapeTest::region;          ///< the paper's rule: leaving the region
+  double escape_bound = 1e3;                       ///< |X_k| beyond this always counts as escaped
+  EscapeAction on_escape = EscapeAction::segment;  ///< discard: the paper's rule
+  /// The sampling box (one value per state component; both empty: the plant's
+  /// sampling region). Used for the initial conditions and the region test.
+  std::vector<double> box_lower;
+  std::vector<double> box_upper;
   template <class V>
   void visit_fields(V& v) {
     v("points", train_points, Limits{1, kMaxTrainPoints}, "M_train: training samples");
@@ -69,9 +95,20 @@ struct TrainingDataOptions {
       "escapes before a dataset is given up");
     v("escape", escape, kAny, "diverge | region: when a data trajectory is discarded");
     v("escape_bound", escape_bound, kPositive, "|state| beyond this counts as escaped");
+    v("on_escape", on_escape, kAny,
+      "segment | discard: an escape ends a segment and keeps its data, or discards the whole "
+      "trajectory (the paper's rule)");
+    v("box_lower", box_lower, kAny,
+      "lower corner of the sampling box, one per state component (empty: the plant's region)");
+    v("box_upper", box_upper, kAny,
+      "upper corner of the sampling box, one per state component (empty: the plant's region)");
   }
-  /// Throws InputError naming the field; `plant` checks noise_sigma's size.
+  /// Throws InputError naming the field; `plant` checks the sizes of
+  /// noise_sigma, box_lower and box_upper.
   void validate(const Plant& plant) const;
+  /// The region of starts and of the escape test: the box if given, else
+  /// plant.sampling_region().
+  [[nodiscard]] Region region(const Plant& plant) const;
   /// As validate(plant), and also the size of the dataset for features of
   /// `spec` (kMaxTrainingValues).
   void validate(const Plant& plant, const FeatureSpec& spec) const;
@@ -85,13 +122,27 @@ struct Dataset {
   [[nodiscard]] int size() const { return static_cast<int>(features.cols()); }
 };
 
+/// One uninterrupted piece of trajectory: states X_0 .. X_N (N+1 rows) and
+/// the inputs u_0 .. u_{N-1} (N rows) that drove it.
+struct TrainingSegment {
+  Eigen::MatrixXd states;
+  Eigen::MatrixXd controls;
+  bool escaped = false;  ///< it ended because the next state escaped
+};
+
 struct TrainingData {
   Dataset train;
   Dataset test;
-  Eigen::MatrixXd states;    ///< the kept trajectory, one state per row
-  Eigen::MatrixXd controls;  ///< the perturbations applied, one per row
-  int restarts = 0;          ///< how many trajectories escaped and were discarded
-  bool complete = false;     ///< false if max_restarts was exhausted
+  /// The kept trajectory pieces, in the order their samples appear in train
+  /// then test. discard: exactly one (none if incomplete).
+  std::vector<TrainingSegment> segments;
+  int restarts = 0;       ///< escapes: discarded trajectories, or segments ended by one
+  bool complete = false;  ///< false if max_restarts was exhausted
+  int warmup = 0;         ///< (k-1) s: steps of each segment that only fill the delay line
+  /// Where sample `sample` (0-based over train then test) comes from: the
+  /// segment, and the row i of its states that is X_i (its target is X_{i+1}
+  /// and its input row i of the controls).
+  [[nodiscard]] std::pair<int, Eigen::Index> sample_origin(Eigen::Index sample) const;
 };
 
 /// Generates one dataset. The Rng is advanced; the result is a pure function
@@ -105,5 +156,10 @@ struct TrainingData {
 [[nodiscard]] Dataset dataset_from_trajectory(const FeatureSpec& spec,
                                               const Eigen::MatrixXd& states,
                                               const Eigen::MatrixXd& controls);
+
+/// The union of dataset_from_trajectory over the segments, in order: every
+/// segment fills its own delay line, so no sample has taps from two segments.
+[[nodiscard]] Dataset dataset_from_segments(const FeatureSpec& spec,
+                                            const std::vector<TrainingSegment>& segments);
 
 }  // namespace ngrc
