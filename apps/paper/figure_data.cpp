@@ -69,4 +69,14 @@ void write_noise_sweep_csv(std::ostream& os, const NoiseSweepResult& r) {
   }
 }
 
+void write_forecast_csv(std::ostream& os, const ForecastConfig& config,
+                        const ForecastExperimentResult& r) {
+  const auto names = config.plant.make()->state_names();
+  if (r.trials.empty()) return;
+  CsvWriter w(os, forecast_columns(names, r.trials.front(), /*with_trial=*/true));
+  for (std::size_t t = 0; t < r.trials.size(); ++t) {
+    write_forecast_rows(w, r.trials[t], r.dt, static_cast<long long>(t));
+  }
+}
+
 }  // namespace ngrc

@@ -5,6 +5,7 @@
 //   control_task:      gain,iteration,<states>,<controls>,<outputs>_des,relative_error
 //                      (closed_loop_io.hpp, the schema of `ngrc control`)
 //   noise_sweep:       sigma_d,gain,trials,failures,rmse_mean,rmse_se
+//   forecast:          trial,step,time,<output>,<output>_forecast,... (forecast.hpp)
 // Numbers round-trip exactly; a non-finite number is an empty cell.
 #pragma once
 
@@ -31,5 +32,8 @@ void write_prediction_sweep_csv(std::ostream& os, const PredictionSweepResult& r
 void write_control_task_csv(std::ostream& os, const ControlTaskConfig& config,
                             const ControlTaskResult& result);
 void write_noise_sweep_csv(std::ostream& os, const NoiseSweepResult& result);
+/// Every trial's horizon, trial-major (forecast_columns, write_forecast_rows).
+void write_forecast_csv(std::ostream& os, const ForecastConfig& config,
+                        const ForecastExperimentResult& result);
 
 }  // namespace ngrc

@@ -481,6 +481,40 @@ std::string figure_script(std::string_view name, const ExperimentConfig& config,
                  {"RMSE_FLOOR", num(log_axis_floor(all, sigmas))}});
 }
 
+std::string figure_script(std::string_view name, const ExperimentConfig& config,
+                          const ForecastExperimentResult& r) {
+  const auto& c = std::get<ForecastConfig>(config);
+  require(r.ok() && !r.trials.empty() && r.trials.front().truth.rows() > 0, name, "no forecast");
+  const ForecastResult& first = r.trials.front();
+  const auto plant = c.plant.make();
+  const auto names = plant->state_names();
+  std::vector<std::string> truth_columns, forecast_columns, labels;
+  for (std::size_t q = 0; q < first.outputs.size(); ++q) {
+    truth_columns.push_back(std::to_string(4 + 2 * q));
+    forecast_columns.push_back(std::to_string(5 + 2 * q));
+    labels.push_back(gnuplot_string(names[static_cast<std::size_t>(first.outputs[q])]));
+  }
+  const std::string score = first.nrmse
+                                ? fmt::format("NRMSE {:.3g}", *first.nrmse)
+                                : fmt::format("diverged at step {}", first.diverged_at.value_or(0));
+  const std::string title =
+      fmt::format("{}: forecast from the end of training, trial 0 ({}, {} points)", plant->name(),
+                  score, first.truth.rows());
+  const bool flow = r.dt != 1.0 || sample_interval(*plant) != 1.0;
+  return script("forecast", name,
+                fmt::format("autonomous NG-RC forecast of {} against the truth", plant->name()),
+                1000, 350 + 233 * static_cast<int>(first.outputs.size()),
+                {{"PANELS", std::to_string(first.outputs.size())},
+                 {"TRUTH_COLUMNS", string_list(truth_columns)},
+                 {"FORECAST_COLUMNS", string_list(forecast_columns)},
+                 {"PANEL_LABELS", string_list(labels)},
+                 {"TRIAL_KEY", "0"},
+                 {"TITLE", gnuplot_string(title)},
+                 {"TIME_MAX", num(static_cast<double>(first.truth.rows() - 1) * r.dt)},
+                 {"TIME_LABEL", markup(flow ? "time since the end of training"
+                                            : "iterations since the end of training")}});
+}
+
 bool gnuplot_available(const std::string& program) {
   return !find_executable(program).empty();
 }

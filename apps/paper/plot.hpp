@@ -52,6 +52,8 @@ struct PlotOptions {
                                         const ControlTaskResult& result);
 [[nodiscard]] std::string figure_script(std::string_view name, const ExperimentConfig& config,
                                         const NoiseSweepResult& result);
+[[nodiscard]] std::string figure_script(std::string_view name, const ExperimentConfig& config,
+                                        const ForecastExperimentResult& result);
 
 /// Writes DIR/<name>.gp and, if options.render and gnuplot is found, renders
 /// DIR/<name>.png and DIR/<name>.svg. Never throws for a missing gnuplot or a

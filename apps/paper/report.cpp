@@ -101,6 +101,15 @@ std::string escape_text(const TrainingDataOptions& t) {
       bound, t.max_restarts);
 }
 
+// "a=1.4, b=0.3".
+std::string describe_parameters(const Plant& plant) {
+  std::vector<std::string> items;
+  for (const auto& p : plant.parameters()) {
+    items.push_back(fmt::format("{}={}", p.name, format_double(p.value)));
+  }
+  return fmt::format("{}", fmt::join(items, ", "));
+}
+
 // ----------------------------------------------------------- sections --
 
 void prediction_section(std::ostringstream& md, const ComputedRun& run, const std::string& name) {
@@ -294,6 +303,148 @@ void sweep_section(std::ostringstream& md, const ComputedRun& run, const std::st
   }
 }
 
+// "2.5e-06": an alpha as claim ids and tables write it.
+std::string alpha_label(double alpha) {
+  return format_double(alpha);
+}
+
+// "1.5e-03 ± 3e-04" or "—".
+std::string published(const ForecastReference& ref) {
+  if (!(ref.nrmse > 0.0)) return "—";
+  return ref.std_error > 0.0 ? fmt::format("{} ± {}", sci(ref.nrmse), sci(ref.std_error, 2))
+                             : sci(ref.nrmse);
+}
+
+// One row of the alpha table: diverged of trials, the mean ± s.e. of the
+// trials that did not diverge, the published value and the ratio.
+std::string forecast_row(std::string_view label, const Summary& nrmse, int diverged,
+                         const ForecastReference& ref) {
+  const double r = ref.nrmse;
+  return fmt::format("| {} | {} of {} | {} | {} ± {} | {} | {} |\n", label, diverged, nrmse.trials,
+                     nrmse.valid(), sci(nrmse.mean), sci(nrmse.std_error, 2), published(ref),
+                     r > 0.0 ? sci(nrmse.mean / r, 3) : "—");
+}
+
+// "integrated by RK4 with 10 substeps per dt" for a sampled flow, else "".
+std::string integrator_of(const Plant& plant) {
+  if (!plant.info().continuous_time) return "";
+  for (const auto& p : plant.parameters()) {
+    if (p.name == "substeps") {
+      return fmt::format(", integrated by RK4 with {} substeps per dt", format_double(p.value));
+    }
+  }
+  return "";
+}
+
+void forecast_section(std::ostringstream& md, const ComputedRun& run, const std::string& name) {
+  const auto& cfg = std::get<ForecastConfig>(run.configs.at(name));
+  const ForecastExperimentResult& r = run.forecasts.at(name);
+  const auto plant = cfg.plant.make();
+  const auto names = plant->state_names();
+  std::vector<std::string> outputs;
+  for (int q : r.trials.front().outputs) outputs.push_back(names[static_cast<std::size_t>(q)]);
+  const FeatureSpec& spec =
+      r.trials.front().model ? r.trials.front().model->spec() : cfg.options(*plant, 0).features;
+  std::vector<std::string> alphas;
+  for (double a : cfg.training.alpha) alphas.push_back(alpha_label(a));
+  md << fmt::format(
+      "\n### {}: autonomous forecast (forecast)\n\n"
+      "{} ({}{}), u = 0, from {}. Each trial: a warm-up of {} time units ({} steps of dt = {}{}), "
+      "then M_train = {} training samples, then the model runs on its own predictions from the "
+      "end of training. Features: k = {}, s = {}, {}{} linear, orders [{}]{} = {} features, "
+      "predicting {} of ({}), alpha = {}{}.\n\n",
+      name, plant->name(), describe_parameters(*plant), integrator_of(*plant),
+      cfg.start.empty() ? "a random start in the sampling region per trial"
+                        : "X_0 = (" + cfg.start + ")",
+      format_double(cfg.warmup_time), r.warmup_steps.front(), format_double(r.dt),
+      cfg.trial_spacing_time > 0.0 && cfg.trials > 1
+          ? fmt::format("; trial t adds t x {} time units", format_double(cfg.trial_spacing_time))
+          : "",
+      cfg.training.points, spec.taps, spec.skip, spec.constant ? "constant + " : "",
+      spec.linear_dim(), fmt::join(spec.orders, ", "),
+      spec.terms.empty() ? "" : fmt::format(", terms {}", fmt::join(spec.terms, ", ")),
+      spec.total_dim(), spec.increment ? "the increment dY = Y[i+1] - Y[i]" : "Y[i+1]",
+      fmt::join(outputs, ", "), fmt::join(alphas, ", "),
+      alphas.size() > 1 ? " (each trial forecast once per alpha, on the same trajectory)" : "");
+  md << fmt::format(
+      "NRMSE over the horizon of {} time units = {} points from the end of training (its start, "
+      "the true state, included; the authors' convention): sqrt(mean over the points and the {} "
+      "components of the squared error / var), var = the variance of all values of {} over the "
+      "whole trajectory pooled (np.var of x, y, z together, ddof 0), as in the authors' "
+      "scripts.\n\n",
+      format_double(cfg.horizon_time), r.horizon_steps, outputs.size(), fmt::join(outputs, ", "));
+  if (r.selection) {
+    const ForecastSelection& sel = *r.selection;
+    md << fmt::format(
+        "Alpha chosen per trial on a held-out forecast: each alpha is trained on the first {} of "
+        "the {} training samples and forecast autonomously over {} points ({} time units) that "
+        "end 2 steps before the test forecast's start, inside the training window; the alpha of "
+        "smallest validation NRMSE is chosen (if every one diverges, the one that diverged "
+        "latest), and its test result is its forecast trained on all {} samples. No state after "
+        "the test forecast's start is generated, scored or normalised by in the choice.\n\n",
+        sel.fit_points, cfg.training.points, sel.validation_steps,
+        format_double(cfg.training.validation_time), cfg.training.points);
+  }
+  md << "| alpha | diverged | not diverged | NRMSE mean ± s.e. | published ± s.e. | ratio |\n"
+        "|---|---|---|---|---|---|\n";
+  for (const auto& a : r.alphas)
+    md << forecast_row(alpha_label(a.alpha), a.nrmse, a.diverged, cfg.reference);
+  if (r.selection) {
+    md << forecast_row("chosen on validation", r.selection->nrmse, r.selection->diverged,
+                       cfg.reference);
+  }
+  md << fmt::format("\nPublished value: {}.\n",
+                    cfg.reference.source.empty() ? "none given" : cfg.reference.source);
+  // The plain statement: how the published alpha fares on these data.
+  if (cfg.reference.alpha > 0.0) {
+    const auto it = std::find_if(r.alphas.begin(), r.alphas.end(), [&](const ForecastAlphaRun& a) {
+      return a.alpha == cfg.reference.alpha;
+    });
+    if (it != r.alphas.end()) {
+      const std::string data = fmt::format("{}{}", plant->name(), integrator_of(*plant));
+      if (it->diverged > 0) {
+        md << fmt::format(
+            "\nAt the published alpha = {}, the forecast diverges on these data ({}) in {} of {} "
+            "trials.\n",
+            alpha_label(it->alpha), data, it->diverged, it->nrmse.trials);
+      } else {
+        md << fmt::format(
+            "\nAt the published alpha = {}, no forecast diverges on these data ({}) in {} "
+            "trials: mean NRMSE {} against the published {}.\n",
+            alpha_label(it->alpha), data, it->nrmse.trials, sci(it->nrmse.mean),
+            published(cfg.reference));
+      }
+    }
+  }
+  md << "\nPer trial (warm-up steps; per alpha the horizon NRMSE or the step it diverged";
+  if (r.selection) md << "; the chosen alpha and its validation NRMSE";
+  md << "):\n\n| trial | warm-up |";
+  for (const auto& a : alphas) md << fmt::format(" alpha {} |", a);
+  if (r.selection) md << " chosen | validation NRMSE |";
+  md << "\n|---|---|";
+  for (std::size_t a = 0; a < alphas.size(); ++a) md << "---|";
+  if (r.selection) md << "---|---|";
+  md << "\n";
+  for (std::size_t t = 0; t < r.trials.size(); ++t) {
+    md << fmt::format("| {} | {} |", t, r.warmup_steps[t]);
+    for (const auto& a : r.alphas) {
+      const ForecastResult& f = a.trials[t];
+      md << " "
+         << (f.nrmse ? sci(*f.nrmse)
+                     : fmt::format("diverged at step {}", f.diverged_at.value_or(0)))
+         << " |";
+    }
+    if (r.selection) {
+      const auto c = static_cast<std::size_t>(r.selection->chosen[t]);
+      const auto& v = r.selection->validation_nrmse[t][c];
+      md << fmt::format(" {} | {} |", alphas[c], v ? sci(*v) : "diverged");
+    }
+    md << "\n";
+  }
+  md << "\ns.e. is the sample standard deviation (n-1) over sqrt(n) of the trials that did not "
+        "diverge (the authors' scripts divide np.std, n, by sqrt(n)).\n";
+}
+
 }  // namespace
 
 std::vector<std::string> ComputedRun::with_readings(const std::string& base) const {
@@ -344,6 +495,31 @@ std::vector<Claim> make_claims(const ComputedRun& run) {
                 fmt::format("{}.k{}.first_below_{}", name, format_double(r.gains[g.slowest]),
                             percent_label(cfg.metrics.settle_threshold)),
                 first ? static_cast<double>(*first) : kNaN, std::nullopt);
+    } else if (auto f = run.forecasts.find(name); f != run.forecasts.end()) {
+      // The published value is the experiment's own data (its [reference]):
+      // <name>.nrmse and <name>.diverged for the headline (the chosen alphas,
+      // else the first), and per alpha when there are several.
+      const auto& cfg = std::get<ForecastConfig>(run.configs.at(name));
+      const double paper = cfg.reference.nrmse > 0.0 ? cfg.reference.nrmse : kNaN;
+      auto add = [&](const std::string& prefix, const Summary& nrmse, int diverged) {
+        Claim c;
+        c.id = prefix + ".nrmse";
+        c.paper = paper;
+        c.measured = nrmse.mean;
+        c.std_error = finite_or_null(nrmse.std_error);
+        claims.push_back(std::move(c));
+        Claim d;
+        d.id = prefix + ".diverged";
+        d.paper = kNaN;
+        d.measured = diverged;
+        claims.push_back(std::move(d));
+      };
+      add(name, f->second.nrmse, f->second.diverged);
+      if (f->second.alphas.size() > 1) {
+        for (const auto& a : f->second.alphas) {
+          add(fmt::format("{}.alpha_{}", name, alpha_label(a.alpha)), a.nrmse, a.diverged);
+        }
+      }
     } else if (auto w = run.sweeps.find(name); w != run.sweeps.end()) {
       for (const auto& level : w->second.levels) {
         const std::string l = sigma_label(level.sigma);
@@ -408,6 +584,9 @@ std::string report_markdown(const ComputedRun& run, const std::vector<Claim>& cl
   tasks_section(md, run);
   for (const auto& name : run.order) {
     if (run.is_base(name) && run.sweeps.count(name) != 0) sweep_section(md, run, name);
+  }
+  for (const auto& name : run.order) {
+    if (run.is_base(name) && run.forecasts.count(name) != 0) forecast_section(md, run, name);
   }
   return md.str();
 }

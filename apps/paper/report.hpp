@@ -25,6 +25,7 @@ struct ComputedRun {
   std::map<std::string, PredictionSweepResult> predictions;
   std::map<std::string, ControlTaskResult> tasks;
   std::map<std::string, NoiseSweepResult> sweeps;
+  std::map<std::string, ForecastExperimentResult> forecasts;
   /// True for an experiment that is not an alternative reading of another.
   [[nodiscard]] bool is_base(const std::string& name) const { return base_of.count(name) == 0; }
   /// `base` and its readings, the readings sorted by name.
@@ -36,7 +37,12 @@ struct ComputedRun {
 /// task <name>.k<K>.relerr1 (the gain of smallest |K|) and
 /// <name>.k<K>.first_below_<p>pct (the gain of largest |K|, p = the settling
 /// threshold in percent); per noise sweep <name>.min_rmse.<sigma> and
-/// <name>.failure_rate.<sigma>. The paper's value is paper_value(id).
+/// <name>.failure_rate.<sigma>; per forecast <name>.nrmse (mean over the
+/// trials that did not diverge) and <name>.diverged (their count) of the
+/// headline (the alphas chosen on validation, else the first alpha), and with
+/// several alphas <name>.alpha_<alpha>.nrmse and .diverged for each; the
+/// published value of every .nrmse is the experiment's own reference.nrmse
+/// (NaN when 0). Otherwise the paper's value is paper_value(id).
 [[nodiscard]] std::vector<Claim> make_claims(const ComputedRun& run);
 
 /// {"claims": [{"id", "paper", "measured", "stderr"}]}, null for non-finite.

@@ -151,6 +151,11 @@ bool run_one(const std::string& name, const ExperimentConfig& config, bool plot,
                  [&](std::ostream& os, const ControlTaskResult& r) {
                    write_control_task_csv(os, c, r);
                  });
+        } else if constexpr (std::is_same_v<C, ForecastConfig>) {
+          finish(run_forecast_experiment(c), computed.forecasts,
+                 [&](std::ostream& os, const ForecastExperimentResult& r) {
+                   write_forecast_csv(os, c, r);
+                 });
         } else {
           finish(run_noise_sweep(c, mc), computed.sweeps,
                  [](std::ostream& os, const NoiseSweepResult& r) { write_noise_sweep_csv(os, r); });

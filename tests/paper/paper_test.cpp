@@ -48,7 +48,7 @@ TEST(Embedded, FilesMatchTheSourceTree) {
     values += f.path == "paper_values.toml";
   }
   EXPECT_EQ(figures, 7U);
-  EXPECT_EQ(plots, 5U);  // frame + one per experiment kind
+  EXPECT_EQ(plots, 6U);  // frame + one per experiment kind (five kinds)
   EXPECT_EQ(values, 1U);
 }
 

@@ -5,7 +5,7 @@
 // A file names its kind and the experiment, and sets any of the kind's
 // settings (omitted ones keep the config struct's defaults):
 //
-//     kind = "noise_sweep"     # attractor | prediction_sweep | control_task | noise_sweep
+//     kind = "noise_sweep"  # attractor | prediction_sweep | control_task | noise_sweep | forecast
 //     name = "fig7"            # names the output files
 //     seed_stream = 7          # e in derive_seed(seed, {e, point, trial})
 //     target = "fixed:2"

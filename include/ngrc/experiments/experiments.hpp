@@ -14,6 +14,9 @@
 //                      optional modelling error dW ~ N(0, (model_error
 //                      sigma_d)^2) on the weights) over a K grid, a new model
 //                      per trial, many trials per (sigma_d, K).
+//  - forecast:         an autonomous model of an uncontrolled plant, trained
+//                      after a warm-up and run on its own predictions; NRMSE
+//                      over a horizon (forecast.hpp), beside a published value.
 //
 // Every config reuses the core's option structs (FeatureSpec,
 // TrainingDataOptions, AlphaSearchOptions, ControlMetrics) and has a field
@@ -52,6 +55,7 @@
 #include "ngrc/core/enum_names.hpp"
 #include "ngrc/core/features.hpp"
 #include "ngrc/core/fields.hpp"
+#include "ngrc/core/forecast.hpp"
 #include "ngrc/core/orbits.hpp"
 #include "ngrc/core/plant.hpp"
 #include "ngrc/core/region.hpp"
@@ -94,15 +98,25 @@ using SettingLocator = std::function<std::string(std::string_view key)>;
 void check_experiment_name(std::string_view name, const SettingLocator& at = key_only);
 
 /// Which plant, with parameter overrides. `parameters` holds only overrides:
-/// a parameter not listed keeps the named plant's own default.
+/// a parameter not listed keeps the named plant's own default. Or a plant
+/// from equations (expression_plant.hpp): `map` or `flow` lists "x = ..." in
+/// state order, `name` is empty and `parameters` holds every parameter (a
+/// flow's dt and substeps among them). In a file, `name` and `map`/`flow`
+/// are exclusive; a file that gives equations and no name gets name "".
 struct PlantConfig {
-  std::string name = "henon";  ///< registry name (plant.hpp, plant_names())
-  ParameterMap parameters;     ///< overrides by name, e.g. a = 1.2
+  std::string name = "henon";     ///< registry name (plant.hpp, plant_names())
+  std::vector<std::string> map;   ///< X[i+1] equations, e.g. "x = 1 - a*x^2 + y + u"
+  std::vector<std::string> flow;  ///< dX/dt equations, e.g. "x = s*(y - x) + u"
+  ParameterMap parameters;        ///< overrides by name, e.g. a = 1.2
   template <class V>
   void visit_fields(V& v) {
     v("name", name, kAny, "plant registry name");
+    v("map", map, kAny, "a plant from equations: X[i+1], one \"x = ...\" per state");
+    v("flow", flow, kAny, "a plant from equations: dX/dt, one \"x = ...\" per state");
     v("parameters", parameters, kAny, "parameter overrides by name, e.g. a = 1.2");
   }
+  /// The spec the plant is made from.
+  [[nodiscard]] PlantSpec spec() const;
   /// Throws InputError at("plant.name") for an unknown plant,
   /// at("plant.parameters.q") "henon has no parameter 'q' (a, b, g)" for an
   /// unknown parameter, at("plant.parameters") for a value the plant refuses.
@@ -154,14 +168,15 @@ struct HideKeys {
 };
 
 /// The kinds of experiment, as named by `kind` in a file.
-enum class ExperimentKind { attractor, prediction_sweep, control_task, noise_sweep };
+enum class ExperimentKind { attractor, prediction_sweep, control_task, noise_sweep, forecast };
 template <>
 struct EnumNames<ExperimentKind> {
-  static constexpr std::array<std::pair<ExperimentKind, std::string_view>, 4> list{
+  static constexpr std::array<std::pair<ExperimentKind, std::string_view>, 5> list{
       {{ExperimentKind::attractor, "attractor"},
        {ExperimentKind::prediction_sweep, "prediction_sweep"},
        {ExperimentKind::control_task, "control_task"},
-       {ExperimentKind::noise_sweep, "noise_sweep"}}};
+       {ExperimentKind::noise_sweep, "noise_sweep"},
+       {ExperimentKind::forecast, "forecast"}}};
 };
 
 /// How an experiment ended.
@@ -445,10 +460,159 @@ struct NoiseSweepResult {
 [[nodiscard]] NoiseSweepResult run_noise_sweep(const NoiseSweepConfig& config,
                                                const MonteCarloOptions& mc);
 
+// ------------------------------------------------------------ forecast --
+
+/// A published value to report beside the measured NRMSE: data of the
+/// experiment file, never of the code.
+struct ForecastReference {
+  double nrmse = 0.0;      ///< the published NRMSE (0: none)
+  double std_error = 0.0;  ///< its standard error (0: none given)
+  double alpha = 0.0;      ///< the ridge parameter it was published at (0: not given)
+  std::string source;      ///< where it comes from
+  template <class V>
+  void visit_fields(V& v) {
+    v("nrmse", nrmse, kNonNegative, "the published NRMSE to report beside ours (0: none)");
+    v("std_error", std_error, kNonNegative, "its standard error (0: none given)");
+    v("alpha", alpha, kNonNegative, "the ridge parameter it was published at (0: not given)");
+    v("source", source, kAny, "where the published value comes from");
+  }
+};
+
+/// Most ridge parameters one forecast experiment compares.
+inline constexpr int kMaxForecastAlphas = 64;
+
+/// The [training] section of a forecast: M_train, the ridge parameters and
+/// the held-out choice among them (the data are the plant's own uncontrolled
+/// trajectory, so no sigma_u or noise).
+///
+/// `alpha` is one number or a list; every trial is forecast once per alpha
+/// (the same trajectory, so the alphas are compared on common data).
+///
+/// validation_time > 0 also chooses an alpha per trial without looking at
+/// the test horizon. With V = round(validation_time / dt) points and the
+/// test forecast starting at t0 = W + M - 1 (forecast.hpp), each alpha is
+/// trained on the first M_v = M - V - 1 training samples only and forecast
+/// autonomously over V points from the end of that shorter fit, states
+/// t0 - V - 1 ... t0 - 2, inside the training window. The validation run
+/// generates X_0 ... X_{W + M_v + V} = X_t0 (forecast.hpp's trajectory), so
+/// no state after t0, the test forecast's given start, is generated, scored
+/// or normalised by. The chosen alpha is
+/// the one of smallest validation NRMSE (ties: the first in the list); when
+/// every validation forecast diverges, the one that diverged latest. Its test
+/// result is the forecast of that alpha trained on all M samples: the
+/// per-alpha result, unchanged.
+struct ForecastTraining {
+  int points = 400;                ///< M_train
+  std::vector<double> alpha{0.0};  ///< ridge parameters, at most kMaxForecastAlphas
+  double validation_time = 0.0;    ///< 0: no choice, the first alpha is the headline
+  template <class V>
+  void visit_fields(V& v) {
+    v("points", points, Limits{1, kMaxTrainPoints}, "M_train: training samples");
+    v("alpha", alpha, kNonNegative,
+      "ridge parameter alpha, or a list of them: one forecast per alpha and trial");
+    v("validation_time", validation_time, kNonNegative,
+      "> 0: choose alpha per trial by the NRMSE of a forecast over this time that ends inside "
+      "the training window (never the test horizon)");
+  }
+};
+
+/// An autonomous forecast (forecast.hpp) of an uncontrolled plant: train on
+/// one trajectory after a warm-up, run the model on its own predictions from
+/// the end of training and score the NRMSE over a horizon. Times are in the
+/// plant's time unit (steps of its parameter dt; iterations for a map) and
+/// become steps as round(time / dt). Trial t warms up for warmup_time + t
+/// trial_spacing_time from the same start (the authors' ten trials), or, with
+/// no `start`, from its own random start in the sampling region (seed
+/// derive_seed(seed, {seed_stream, 0, t})).
+struct ForecastConfig {
+  static constexpr ExperimentKind kind = ExperimentKind::forecast;
+  std::string name = "forecast";
+  std::uint64_t seed_stream = 0;
+  std::uint64_t seed = 1;
+  int trials = 1;
+  PlantConfig plant;
+  FeatureSpec features = [] {
+    FeatureSpec f;
+    f.outputs = f.observed;  // every observed component is predicted
+    return f;
+  }();
+  ForecastTraining training;
+  std::string start;  ///< comma-separated X_0; empty: random in the sampling region per trial
+  double warmup_time = 5.0;
+  double trial_spacing_time = 0.0;
+  double horizon_time = 1.104;
+  double divergence_bound = 1e6;
+  ForecastReference reference;
+  template <class V>
+  void visit_fields(V& v) {
+    visit_experiment_header(v, name, seed_stream, seed);
+    v("trials", trials, Limits{1, kMaxTrials}, "forecasts (warm-ups or random starts)");
+    v.section("plant", plant);
+    v.section("features", features);
+    v.section("training", training);
+    v("start", start, kAny, "X_0, comma-separated values (empty: random per trial)");
+    v("warmup_time", warmup_time, kNonNegative, "time before the first training target");
+    v("trial_spacing_time", trial_spacing_time, kNonNegative,
+      "trial t warms up for warmup_time + t * this");
+    v("horizon_time", horizon_time, kPositive,
+      "the NRMSE horizon from the end of training, its start included");
+    v("divergence_bound", divergence_bound, kPositive, "|forecast| that counts as diverged");
+    v.section("reference", reference);
+  }
+  void validate(const SettingLocator& at = key_only) const;
+  /// The core options of trial t (validated).
+  [[nodiscard]] ForecastOptions options(const Plant& plant, int trial, std::size_t alpha = 0) const;
+};
+
+/// The trials of one ridge parameter.
+struct ForecastAlphaRun {
+  double alpha = 0.0;
+  std::vector<ForecastResult> trials;  ///< one per trial
+  Summary nrmse;                       ///< over the trials; a diverged one counts as failed
+  int diverged = 0;                    ///< trials whose forecast diverged
+};
+
+/// The held-out choice of alpha (ForecastTraining::validation_time > 0).
+struct ForecastSelection {
+  int validation_steps = 0;  ///< V: points of each validation forecast, its start included
+  int fit_points = 0;        ///< M - V - 1: samples the validation models train on
+  /// Per trial: the state index of the validation forecast's start and of the
+  /// last state the validation used (= the test forecast's start t0; every
+  /// test point after it is unseen).
+  std::vector<int> validation_start, last_state;
+  /// [trial][alpha]: the validation NRMSE; absent if that forecast diverged
+  /// (or its fit failed).
+  std::vector<std::vector<std::optional<double>>> validation_nrmse;
+  std::vector<int> chosen;             ///< per trial: the index of its alpha in `alphas`
+  std::vector<ForecastResult> trials;  ///< per trial: alphas[chosen[t]].trials[t]
+  Summary nrmse;                       ///< over the chosen forecasts
+  int diverged = 0;
+};
+
+struct ForecastExperimentResult {
+  ExperimentStatus status = ExperimentStatus::completed;
+  std::string message;  ///< why it failed (empty otherwise)
+  double dt = 1.0;      ///< the sampling interval the times were divided by
+  int horizon_steps = 0;
+  std::vector<int> warmup_steps;         ///< per trial
+  std::vector<ForecastAlphaRun> alphas;  ///< one per training.alpha, in order
+  std::optional<ForecastSelection> selection;
+  /// The headline, what forecast.csv and the plot show: the chosen alphas'
+  /// forecasts when selecting, else those of the first alpha.
+  std::vector<ForecastResult> trials;  ///< one per trial
+  Summary nrmse;                       ///< over the trials; a diverged one counts as failed
+  int diverged = 0;                    ///< trials whose forecast diverged
+  [[nodiscard]] bool ok() const { return status == ExperimentStatus::completed; }
+};
+
+/// Fails (status failed) if a trial's model cannot be trained or the plant's
+/// own trajectory diverges; a diverged forecast is a result.
+[[nodiscard]] ForecastExperimentResult run_forecast_experiment(const ForecastConfig& config);
+
 // ------------------------------------------------------------- any --
 
-using ExperimentConfig =
-    std::variant<AttractorConfig, PredictionSweepConfig, ControlTaskConfig, NoiseSweepConfig>;
+using ExperimentConfig = std::variant<AttractorConfig, PredictionSweepConfig, ControlTaskConfig,
+                                      NoiseSweepConfig, ForecastConfig>;
 
 [[nodiscard]] ExperimentKind kind_of(const ExperimentConfig& config);
 /// The config's name (names the output files).
