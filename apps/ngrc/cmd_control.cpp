@@ -156,6 +156,11 @@ int run_control(const ControlFlags& flags, Context& ctx) {
       {"weights", matrix_json(model.weights())},
   });
   if (flags.model_error > 0.0) summary["learned_weights"] = model_json["weights"];
+  // A plant from equations (--map/--flow, or recorded in --model): its equations.
+  if (const PlantSpec s = plant->spec(); !s.equations.empty()) {
+    summary["plant"]["equations"] = s.equations;
+    summary["plant"]["continuous_time"] = s.continuous_time;
+  }
 
   // --- Output: the folder as one unit, only now that the run has succeeded.
   if (folder) {

@@ -13,8 +13,9 @@ namespace ngrc::cli {
 void add_run_command(CLI::App& app, Context& ctx) {
   auto* cmd = app.add_subcommand(
       "run",
-      "Run one experiment from a TOML file (kind = attractor, prediction_sweep, control_task or "
-      "noise_sweep; the paper's figures are in apps/paper/figures/*.toml) and write its CSV, "
+      "Run one experiment from a TOML file (kind = attractor, prediction_sweep, control_task, "
+      "noise_sweep or forecast; the paper's figures are in apps/paper/figures/*.toml, the 2021 "
+      "NG-RC Lorenz63 forecast in examples/experiments/lorenz63-forecast.toml) and write its CSV, "
       "figure, report.md, report.json and run.json into DIR (default ./run-<file stem>)");
   struct Args {
     std::string file;

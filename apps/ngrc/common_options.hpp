@@ -47,30 +47,59 @@ auto with_context(std::string_view what, F&& f) -> decltype(f());
 
 // ---- Flag groups ----------------------------------------------------------
 
-/// --plant NAME and repeatable --param NAME=VALUE.
+/// The plant: --plant NAME (a registry plant), or equations: repeatable
+/// --map 'x = EXPR' (X[i+1]) or --flow 'x = EXPR' (dX/dt, sampled every --dt
+/// with --substeps RK4 substeps), see expression_plant.hpp. --plant, --map and
+/// --flow exclude one another. Repeatable --param NAME=VALUE overrides a
+/// registry plant's parameter, or gives an equations parameter.
+///
+/// --dt and --substeps are the sampling parameters of a flow, dt and
+/// substeps: the same as --param dt=... / --param substeps=..., accepted with
+/// --flow and with a continuous-time --plant (e.g. lorenz63), refused with a
+/// map and when --param gives the same parameter. --flow needs a dt.
 struct PlantFlags {
   std::string name = "henon";
   std::vector<std::string> params;
+  std::vector<std::string> map;
+  std::vector<std::string> flow;
+  double dt = 0.0;
+  int substeps = 1;
   CLI::Option* name_option = nullptr;
   CLI::Option* param_option = nullptr;
+  CLI::Option* map_option = nullptr;
+  CLI::Option* flow_option = nullptr;
+  CLI::Option* dt_option = nullptr;
+  CLI::Option* substeps_option = nullptr;
 
-  void add(CLI::App& cmd);
-  /// The plant named by the flags.
+  /// `box_flags`: the command has --box-lower/--box-upper (the help of
+  /// --map/--flow points at them for the default region [-1, 1]^n).
+  void add(CLI::App& cmd, bool box_flags = true);
+  /// Whether --map or --flow was given.
+  [[nodiscard]] bool equations() const;
+  /// What the flags name: a registry name with overrides, or equations with
+  /// their parameters (--dt and --substeps included). Throws InputError
+  /// naming the flags (e.g. --map with --plant, --flow without --dt).
+  [[nodiscard]] PlantSpec spec() const;
+  /// The plant named by the flags: make_plant(spec()), errors naming the flag.
   [[nodiscard]] std::unique_ptr<Plant> make() const;
-  /// The plant a loaded model was trained on (name and parameters from its
-  /// training info), with --plant and --param applied on top; --plant with
-  /// another name starts from that plant's defaults. Without --plant, a model
-  /// that records no plant is refused (InputError naming `where`, the model
-  /// file): ngrc never guesses the plant. `where` names the file in errors
-  /// about its recorded plant.
+  /// The plant a loaded model was trained on (its training info records a
+  /// registry name and parameters, or equations), with --param, --dt and
+  /// --substeps applied on top; --plant with another name starts from that
+  /// plant's defaults, and --map/--flow replace the recorded plant. Without
+  /// any of them, a model that records no plant is refused (InputError naming
+  /// `where`, the model file): ngrc never guesses the plant. `where` names
+  /// the file in errors about its recorded plant.
   [[nodiscard]] std::unique_ptr<Plant> make_for(const Model& model, std::string_view where) const;
 };
 
-/// --observe, --outputs, --taps, --skip, --orders, --no-constant.
+/// --observe, --outputs, --taps, --skip, --orders (a list, or "none" for no
+/// monomials), --no-constant, repeatable --feature EXPR (user terms) and
+/// --increment.
 struct FeatureFlags {
   std::string observe;
   std::string outputs;
-  /// taps, skip, orders and constant as given (the rest comes from the plant).
+  /// taps, skip, orders, terms and increment as given (the rest comes from
+  /// the plant).
   FeatureSpec given;
   bool no_constant = false;
   std::vector<CLI::Option*> options;
@@ -81,8 +110,8 @@ struct FeatureFlags {
 };
 
 /// --points, --test-points, --seed, the training-noise flag, --sigma-u,
-/// --alpha. `noise_flag` is "--noise" in `train` and "--train-noise" in
-/// `control` (where --noise is the process noise during control).
+/// --on-escape, --box-lower, --box-upper, --nrmse-warn, --alpha. `noise_flag` is "--noise" in
+/// `train` and "--train-noise" in `control` (where --noise is the process noise during control).
 struct TrainFlags {
   /// The options the flags fill (features are set by resolve()).
   TrainOptions given;
@@ -99,8 +128,10 @@ struct TrainFlags {
   [[nodiscard]] TrainOptions resolve(const Plant& plant, FeatureSpec features) const;
 };
 
-/// Trains; prints a one-line report on `log`. Throws InputError (with the
-/// report) when training fails, e.g. a rank-deficient design matrix.
+/// Trains; prints a one-line report on `log` (with the one-step NRMSEs), and
+/// the quality warning of train.hpp on a line of its own. Throws InputError
+/// (with the report) when training fails, e.g. a rank-deficient design matrix
+/// (naming the collinear features when that is the cause).
 [[nodiscard]] TrainResult train_or_throw(const Plant& plant, const TrainOptions& options,
                                          std::ostream& log);
 

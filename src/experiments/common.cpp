@@ -97,7 +97,25 @@ void check_experiment_name(std::string_view name, const SettingLocator& at) {
 
 // ---------------------------------------------------------------- plant --
 
+PlantSpec PlantConfig::spec() const {
+  PlantSpec s;
+  s.name = name;
+  s.continuous_time = !flow.empty();
+  s.equations = flow.empty() ? map : flow;
+  s.parameters = parameters;
+  return s;
+}
+
 void PlantConfig::validate(const SettingLocator& at) const {
+  if (!map.empty() || !flow.empty()) {
+    const std::string key = map.empty() ? "plant.flow" : "plant.map";
+    if (!map.empty() && !flow.empty()) fail(at, "plant.flow", "give map or flow, not both");
+    if (!name.empty()) {
+      fail(at, "plant.name", fmt::format("give a plant name or {}, not both", key));
+    }
+    prefixed(at, key, [&] { (void)make_plant(spec()); });
+    return;
+  }
   const auto names = plant_names();
   if (std::find(names.begin(), names.end(), name) == names.end()) {
     std::string known;
@@ -121,7 +139,7 @@ void PlantConfig::validate(const SettingLocator& at) const {
 
 std::unique_ptr<Plant> PlantConfig::make(const SettingLocator& at) const {
   validate(at);
-  return make_plant(name, parameters);
+  return make_plant(spec());
 }
 
 FeatureSpec resolve_features(const FeatureSpec& features, const Plant& plant,
@@ -129,6 +147,7 @@ FeatureSpec resolve_features(const FeatureSpec& features, const Plant& plant,
   FeatureSpec spec = features;
   spec.state_dim = plant.state_dim();
   spec.control_dim = plant.control_dim();
+  spec.state_names = plant.state_names();
   prefixed(at, "features", [&] { spec.validate(); });
   return spec;
 }

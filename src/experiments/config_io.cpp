@@ -64,6 +64,22 @@ class TomlReader {
     TomlReader reader(*sub, source_, prefix_ + std::string(key) + ".", lines_);
     value.visit_fields(reader);
     reader.finish();
+    if constexpr (std::is_same_v<S, PlantConfig>) plant_equations(*sub, value);
+  }
+
+  // [plant]: `name` and `map`/`flow` are exclusive; equations without a name
+  // clear the default name.
+  void plant_equations(const toml::table& sub, PlantConfig& plant) const {
+    const char* eq_key = !plant.map.empty() ? "map" : !plant.flow.empty() ? "flow" : nullptr;
+    if (eq_key == nullptr) return;
+    if (!plant.map.empty() && !plant.flow.empty()) {
+      fail("plant.flow", *sub.get("flow"), "give map or flow, not both");
+    }
+    const toml::node* name = sub.get("name");
+    if (name != nullptr && !plant.name.empty()) {
+      fail("plant.name", *name, fmt::format("give a plant name or plant.{}, not both", eq_key));
+    }
+    plant.name.clear();
   }
 
   /// Marks a key as known that the field list does not hold (e.g. `kind`).
@@ -166,6 +182,13 @@ class TomlReader {
   void read(std::string_view key, const toml::node& node, std::vector<T>& out,
             Limits limits) const {
     const auto* a = node.as_array();
+    // A list of numbers may be given as one number (alpha = 1e-3).
+    if constexpr (std::is_same_v<T, double>) {
+      if (a == nullptr && (node.is_integer() || node.is_floating_point())) {
+        out = {number(key, node, limits)};
+        return;
+      }
+    }
     if (a == nullptr) fail(key, node, "expected an array, got " + type_name(node));
     // Every list has a tighter cap where it is used; this one only keeps a
     // huge array from being converted before that check.
@@ -247,9 +270,10 @@ class TomlWriter {
       toml::array a;
       for (int v : value) a.push_back(static_cast<std::int64_t>(v));
       t_.insert_or_assign(key, std::move(a));
-    } else if constexpr (std::is_same_v<T, std::vector<double>>) {
+    } else if constexpr (std::is_same_v<T, std::vector<double>> ||
+                         std::is_same_v<T, std::vector<std::string>>) {
       toml::array a;
-      for (double v : value) a.push_back(v);
+      for (const auto& v : value) a.push_back(v);
       t_.insert_or_assign(key, std::move(a));
     } else {
       t_.insert_or_assign(key, value);
@@ -292,6 +316,7 @@ ExperimentConfig config_of_kind(ExperimentKind kind) {
     case ExperimentKind::attractor: return AttractorConfig{};
     case ExperimentKind::prediction_sweep: return PredictionSweepConfig{};
     case ExperimentKind::control_task: return ControlTaskConfig{};
+    case ExperimentKind::forecast: return ForecastConfig{};
     case ExperimentKind::noise_sweep: break;
   }
   return NoiseSweepConfig{};

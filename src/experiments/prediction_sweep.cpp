@@ -42,7 +42,6 @@ PredictionSweepResult run_prediction_sweep(const PredictionSweepConfig& config,
   const int n_m = config.m_train_max - config.m_train_min + 1;
   const std::size_t grid = config.sigmas.size() * static_cast<std::size_t>(n_m);
   const int ds = plant->state_dim();
-  const int warmup = spec.history_length() - 1;
 
   MonteCarloOptions mc = mc_in;
   mc.seed = config.seed;
@@ -71,25 +70,31 @@ PredictionSweepResult run_prediction_sweep(const PredictionSweepConfig& config,
           std::vector<double> next(x.size());
           std::vector<double> u(static_cast<std::size_t>(plant->control_dim()));
           for (int j = 0; j < test.size(); ++j) {
-            const int i = warmup + m_train + j;
-            for (int k = 0; k < ds; ++k) x[static_cast<std::size_t>(k)] = d.states(i, k);
+            const auto [seg, i] = d.sample_origin(m_train + j);
+            const TrainingSegment& piece = d.segments[static_cast<std::size_t>(seg)];
+            for (int k = 0; k < ds; ++k) x[static_cast<std::size_t>(k)] = piece.states(i, k);
             for (std::size_t k = 0; k < u.size(); ++k) {
-              u[k] = d.controls(i, static_cast<Eigen::Index>(k));
+              u[k] = piece.controls(i, static_cast<Eigen::Index>(k));
             }
             plant->step(x, u, next);
             for (int q = 0; q < spec.output_dim(); ++q) {
-              test.targets(q, j) =
-                  next[static_cast<std::size_t>(spec.outputs[static_cast<std::size_t>(q)])];
+              const auto out = static_cast<std::size_t>(spec.outputs[static_cast<std::size_t>(q)]);
+              // An increment model's target is the step F(X_i, u_i) - Y_i.
+              test.targets(q, j) = spec.increment ? next[out] - x[out] : next[out];
             }
           }
         } else if (config.noise == NoiseReading::measurement && sigma > 0.0) {
           // The map runs clean; every measured state carries N(0, sigma^2).
           Rng meas(derive_seed(seed, {1}));
-          Eigen::MatrixXd measured = d.states;
-          for (Eigen::Index r = 0; r < measured.rows(); ++r) {
-            for (Eigen::Index k = 0; k < measured.cols(); ++k) measured(r, k) += meas.normal(sigma);
+          std::vector<TrainingSegment> measured = d.segments;
+          for (TrainingSegment& piece : measured) {
+            for (Eigen::Index r = 0; r < piece.states.rows(); ++r) {
+              for (Eigen::Index k = 0; k < piece.states.cols(); ++k) {
+                piece.states(r, k) += meas.normal(sigma);
+              }
+            }
           }
-          const Dataset all = dataset_from_trajectory(spec, measured, d.controls);
+          const Dataset all = dataset_from_segments(spec, measured);
           train.features = all.features.leftCols(m_train);
           train.targets = all.targets.leftCols(m_train);
           test.features = all.features.rightCols(m_test);

@@ -12,7 +12,9 @@
 #include <csignal>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
+#include <span>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -20,6 +22,7 @@
 
 #include "cli.hpp"
 #include "ngrc/core/io.hpp"
+#include "ngrc/core/plant.hpp"
 #include "test_helpers.hpp"
 
 namespace fs = std::filesystem;
@@ -862,6 +865,464 @@ TEST_F(CliTest, SigtermStopsAReproductionAndRemovesItsTemporary) {
   EXPECT_NE(r.err.find("interrupted"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(out));
   EXPECT_TRUE(temporaries_of(out).empty());
+}
+
+// ------------------------------------------ training data and quality ----
+// Issue 7: segments, collinear features, one-step NRMSE.
+
+// The Lozi map, registered under a test-local name (contract A): piecewise
+// linear, so the default monomial features cannot represent it.
+class CliTestLozi final : public ngrc::PlantBase<CliTestLozi> {
+ public:
+  static ngrc::PlantInfo describe() {
+    return {.name = "cli-test-lozi",
+            .summary = "x' = 1 - a |x| + y + u,  y' = b x",
+            .reference = "Lozi, J. Phys. Colloq. 39, C5-9 (1978)",
+            .states = {"x", "y"},
+            .controls = {"u"},
+            .control_note = "u on x",
+            .parameters = {{"a", 1.7, "slope"}, {"b", 0.5, "contraction"}},
+            .region = ngrc::Region::box({-1.5, -0.8}, {1.5, 0.8})};
+  }
+  explicit CliTestLozi(const ngrc::ParameterMap& overrides) : PlantBase(describe(), overrides) {}
+  void step(std::span<const double> x, std::span<const double> u,
+            std::span<double> next) const noexcept override {
+    next[0] = 1.0 - parameter(0) * std::abs(x[0]) + x[1] + u[0];
+    next[1] = parameter(1) * x[0];
+  }
+};
+
+// The name of a Lozi plant: the built-in "lozi" once it exists, else this
+// one, registered on first use.
+std::string lozi_plant() {
+  static const std::string name = [] {
+    const auto names = ngrc::plant_names();
+    if (std::find(names.begin(), names.end(), "lozi") != names.end()) return std::string("lozi");
+    ngrc::register_plant<CliTestLozi>();
+    return std::string("cli-test-lozi");
+  }();
+  return name;
+}
+
+std::size_t count_of(const std::string& text, const std::string& needle) {
+  std::size_t n = 0;
+  for (auto at = text.find(needle); at != std::string::npos; at = text.find(needle, at + 1)) ++n;
+  return n;
+}
+
+// Regression: "--points 150" failed with "100001 trajectories escaped" at the
+// paper's sigma_u = 0.1; an escape now ends a segment and keeps its data.
+TEST_F(CliTest, LongTrainingSetsWorkAndThePapersRuleIsAFlag) {
+  const auto model = path("m.json");
+  const auto r = run_cli({"train", "--points", "150", "--out", model, "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_GT(json_of(r)["training"]["restarts"].get<int>(), 0);
+  EXPECT_EQ(count_of(r.err, "warning"), 0U) << r.err;
+  expect_error(
+      run_cli({"train", "--points", "150", "--on-escape", "discard", "--out", path("d.json")}), 1,
+      {"100001 trajectories escaped"});
+}
+
+TEST_F(CliTest, RankDeficiencyNamesTheCollinearFeatures) {
+  const auto model = path("m.json");
+  const auto r = run_cli({"train", "--taps", "2", "--points", "100", "--out", model});
+  expect_error(r, 1, {"collinear", "y = 0.3 * x[-1]", "16 features"});
+  EXPECT_EQ(r.err.find("use at least"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(model));
+  // Too few points is still named as such.
+  expect_error(run_cli({"train", "--points", "5", "--out", model}), 1,
+               {"only 5 training points", "use at least 7 points"});
+}
+
+TEST_F(CliTest, TrainReportsNrmseAndWarnsOnceWhenTheFeaturesMissATerm) {
+  const std::string lozi_name = lozi_plant();
+  const auto model = path("m.json");
+  const auto lozi = run_cli({"train", "--plant", lozi_name, "--points", "200", "--test-points",
+                             "200", "--out", model, "--json"});
+  ASSERT_EQ(lozi.code, 0) << lozi.err;
+  EXPECT_EQ(count_of(lozi.err, "ngrc: warning: "), 1U) << lozi.err;
+  EXPECT_NE(lozi.err.find("do not represent the system"), std::string::npos) << lozi.err;
+  const auto j = json_of(lozi);
+  EXPECT_GT(j["training"]["test_nrmse"].get<double>(), 0.05);
+  EXPECT_EQ(j["nrmse"]["test"].size(), 1U);
+  EXPECT_TRUE(j["warning"].is_string());
+  EXPECT_TRUE(fs::exists(model));  // a warning, not an error
+  // The threshold is a flag.
+  const auto lenient = run_cli({"train", "--plant", lozi_name, "--points", "200", "--test-points",
+                                "200", "--nrmse-warn", "1", "--out", model});
+  ASSERT_EQ(lenient.code, 0) << lenient.err;
+  EXPECT_EQ(count_of(lenient.err, "warning"), 0U) << lenient.err;
+  // Henon with the paper's features, clean or with process noise: no warning.
+  for (const std::string noise : {"0", "1e-2"}) {
+    const auto henon = run_cli(
+        {"train", "--points", "30", "--test-points", "200", "--noise", noise, "--out", model});
+    ASSERT_EQ(henon.code, 0) << henon.err;
+    EXPECT_NE(henon.err.find("test nrmse"), std::string::npos) << henon.err;
+    EXPECT_EQ(count_of(henon.err, "warning"), 0U) << henon.err;
+  }
+}
+
+TEST_F(CliTest, BadBoxOrEscapeActionNamesTheFlagAndValue) {
+  const auto model = path("m.json");
+  expect_error(run_cli({"train", "--box-lower", "-1", "--box-upper", "1", "--out", model}), 1,
+               {"--box-lower", "needs 2 values", "got 1"});
+  expect_error(run_cli({"train", "--box-lower", "-1,1", "--box-upper", "1,0.5", "--out", model}), 1,
+               {"--box-lower must be below --box-upper", "1 >= 0.5", "for y"});
+  expect_error(run_cli({"train", "--box-upper", "1,1", "--out", model}), 1,
+               {"--box-lower and --box-upper go together"});
+  expect_error(run_cli({"train", "--on-escape", "drop", "--out", model}), 1,
+               {"--on-escape", "'drop'", "segment", "discard"});
+  EXPECT_FALSE(fs::exists(model));
+  // In an experiment file the key is named.
+  const auto r = run_cli({"run", fig4_toml(), "--no-render", "--set", "training.on_escape=\"drop\"",
+                          "--out", path("r")});
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.err.find("on_escape"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("drop"), std::string::npos) << r.err;
+  std::string toml = slurp(fig4_toml());
+  const std::string key = "on_escape = \"discard\"";
+  ASSERT_NE(toml.find(key), std::string::npos);
+  toml.replace(toml.find(key), key.size(),
+               key + "\nbox_lower = [0.0, 0.0]\nbox_upper = [1.0, 0.0]");
+  write_text(path("box.toml"), toml);
+  const auto box = run_cli({"run", path("box.toml"), "--no-render", "--out", path("r")});
+  EXPECT_EQ(box.code, 1);
+  EXPECT_NE(box.err.find("box_lower must be below box_upper"), std::string::npos) << box.err;
+  EXPECT_NE(box.err.find("0 >= 0 for component 1 (y)"), std::string::npos) << box.err;
+  // A valid box reaches the training.
+  const auto ok = run_cli({"train", "--box-lower", "-0.5,-0.2", "--box-upper", "0.6,0.25",
+                           "--points", "50", "--out", model});
+  EXPECT_EQ(ok.code, 0) << ok.err;
+}
+
+// ---------------------------------------------------- plants from equations --
+
+// Henon as --map equations ("x = 1 - a*x^2 + y + u", "y = b*x").
+std::vector<std::string> henon_map_flags(const std::string& x_equation = "x = 1 - a*x^2 + y + u") {
+  return {"--map", x_equation, "--map", "y = b*x", "--param", "a=1.4", "--param", "b=0.3"};
+}
+
+std::vector<std::string> concat(std::vector<std::string> a, const std::vector<std::string>& b) {
+  a.insert(a.end(), b.begin(), b.end());
+  return a;
+}
+
+// Acceptance (issue 7): Henon given as --map equations, trained with `train`
+// and controlled from the model file alone (the model records the
+// equations), reaches the built-in's 48 iterations for P_U1 -> P_U2 at
+// K = 0.9. Its training starts come from [-1, 1]^2, the built-in's from the
+// trapping polygon, so the weights agree to rounding; with the same box and
+// the equation written in the built-in's order (a*x*x) every bit agrees.
+TEST_F(CliTest, HenonAsMapEquationsTrainsAndControlsAsTheBuiltIn) {
+  const auto model = path("m.json");
+  const auto t = run_cli(concat({"train", "--out", model, "--json"}, henon_map_flags()));
+  ASSERT_EQ(t.code, 0) << t.err;
+  EXPECT_NE(t.err.find("rank 7/7"), std::string::npos) << t.err;
+  const auto doc = nlohmann::json::parse(slurp(model));
+  EXPECT_EQ(doc["training"]["plant_equations"],
+            (std::vector<std::string>{"x = 1 - a*x^2 + y + u", "y = b*x"}));
+  EXPECT_EQ(doc["training"]["plant_parameters"]["a"], 1.4);
+
+  // No --plant and no --map: the model's equations are rebuilt.
+  const auto loaded = json_of(run_cli(fig4({"--model", model, "--json"})));
+  EXPECT_EQ(loaded["status"], "ok");
+  EXPECT_EQ(loaded["settled_at"], 48);
+  EXPECT_EQ(loaded["plant"]["name"], "map");
+  EXPECT_EQ(loaded["plant"]["equations"], doc["training"]["plant_equations"]);
+  const auto builtin = json_of(run_cli(fig4({"--json"})));
+  ASSERT_EQ(builtin["settled_at"], 48);
+  EXPECT_EQ(loaded["feature_names"], builtin["feature_names"]);
+  const auto w = loaded["weights"][0].get<std::vector<double>>();
+  const auto w_builtin = builtin["weights"][0].get<std::vector<double>>();
+  ASSERT_EQ(w.size(), w_builtin.size());
+  for (std::size_t k = 0; k < w.size(); ++k) EXPECT_NEAR(w[k], w_builtin[k], 1e-12) << k;
+
+  // Training and control in one command, with the other two tasks' counts.
+  EXPECT_EQ(json_of(run_cli(concat(fig4({"--json"}), henon_map_flags())))["settled_at"], 48);
+  EXPECT_EQ(json_of(run_cli(concat(
+                {"control", "--target", "orbit:4", "--x0", "-1,0", "--gain", "0.9", "--json"},
+                henon_map_flags())))["settled_at"],
+            50);
+  EXPECT_EQ(json_of(run_cli(concat(
+                {"control", "--target", "seq:-1.5,1.5", "--x0", "0,0", "--gain", "0.9", "--json"},
+                henon_map_flags())))["settled_at"],
+            44);
+
+  // The same box for both and the built-in's operation order: identical
+  // weights, and on a task whose start and target do not come from the orbit
+  // search (which starts from each plant's own region), an identical run.
+  const std::vector<std::string> box{"--box-lower", "-1.33,-0.5", "--box-upper", "1.32,0.42"};
+  const std::vector<std::string> seq{"control", "--target", "seq:-1.5,1.5", "--x0",
+                                     "0,0",     "--gain",   "0.9",          "--json"};
+  const auto same_box =
+      json_of(run_cli(concat(concat(seq, box), henon_map_flags("x = 1 - a*x*x + y + u"))));
+  const auto builtin_box = json_of(run_cli(concat(seq, box)));
+  EXPECT_EQ(same_box["weights"], builtin_box["weights"]);
+  EXPECT_EQ(same_box["relative_error"], builtin_box["relative_error"]);
+  EXPECT_EQ(same_box["settled_at"], 44);
+
+  // orbits finds the built-in's fixed points from the equations' box.
+  const auto orbits = run_cli(concat({"orbits", "--period", "1", "--json"}, henon_map_flags()));
+  ASSERT_EQ(orbits.code, 0) << orbits.err;
+  const auto builtin_orbits = run_cli({"orbits", "--period", "1", "--json"});
+  ASSERT_EQ(builtin_orbits.code, 0) << builtin_orbits.err;
+  auto points = [](const CliResult& r) {
+    auto j = nlohmann::json::parse(r.out);
+    j.erase("plant");
+    return j;
+  };
+  const auto a = points(orbits).dump();
+  const auto b = points(builtin_orbits).dump();
+  EXPECT_NE(a.find("0.631354"), std::string::npos) << a;
+  EXPECT_NE(b.find("0.631354"), std::string::npos) << b;
+}
+
+// --flow equations, sampled with --dt/--substeps, are the built-in flow when
+// written in its operation order; --dt is also the dt of a flow --plant.
+TEST_F(CliTest, FlowEquationsWithDtAreTheBuiltInFlow) {
+  const std::vector<std::string> lorenz{
+      "--flow", "x = sigma*(y - x) + u", "--flow",  "y = x*(rho - z) - y",
+      "--flow", "z = x*y - beta*z",      "--param", "sigma=10,rho=28,beta=2.6666666666666665"};
+  const std::vector<std::string> task{
+      "forecast", "--start", "17.67715816276679,12.931379185960404,43.91404334248268", "--json"};
+  auto without_plant = [](nlohmann::json j) {
+    j.erase("plant");  // the description: "flow (...)" or "lorenz63 (...)"
+    return j;
+  };
+  const auto equations =
+      json_of(run_cli(concat(concat(task, lorenz), {"--dt", "0.025", "--substeps", "2"})));
+  const auto builtin =
+      json_of(run_cli(concat(task, {"--plant", "lorenz63", "--param", "dt=0.025,substeps=2"})));
+  const auto shorthand =
+      json_of(run_cli(concat(task, {"--plant", "lorenz63", "--dt", "0.025", "--substeps", "2"})));
+  ASSERT_EQ(builtin["status"], "ok") << builtin.dump();
+  ASSERT_TRUE(builtin["nrmse"].is_number()) << builtin.dump();
+  EXPECT_EQ(without_plant(equations), without_plant(builtin));
+  EXPECT_EQ(shorthand, builtin);
+  EXPECT_EQ(equations["dt"], 0.025);
+
+  // The model of a flow records it; control --model rebuilds it.
+  const auto model = path("flow.json");
+  const auto t = run_cli(
+      concat(concat({"train", "--points", "200", "--out", model}, lorenz), {"--dt", "0.01"}));
+  ASSERT_EQ(t.code, 0) << t.err;
+  const auto doc = nlohmann::json::parse(slurp(model));
+  EXPECT_EQ(doc["training"]["plant_continuous_time"], true);
+  EXPECT_EQ(doc["training"]["plant_parameters"]["dt"], 0.01);
+  const auto c = json_of(run_cli({"control", "--model", model, "--target", "seq:1", "--x0",
+                                  "1,1,20", "--gain", "0.5", "--steps", "20", "--json"}));
+  EXPECT_EQ(c["plant"]["name"], "flow");
+  EXPECT_EQ(c["plant"]["parameters"]["dt"], 0.01);
+}
+
+// Every bad input: exit != 0, one message naming the flag and, for an
+// equation, which one and where; no model file, no results folder.
+TEST_F(CliTest, BadEquationsNameTheFlagEquationAndPositionAndWriteNothing) {
+  const auto model = path("m.json");
+  const auto out = path("run");
+  auto train = [&](std::vector<std::string> flags) {
+    return run_cli(concat({"train", "--out", model}, flags));
+  };
+  auto control = [&](std::vector<std::string> flags) {
+    return run_cli(concat(fig4({"--out", out}), flags));
+  };
+  for (const auto& run : {std::function<CliResult(std::vector<std::string>)>(train),
+                          std::function<CliResult(std::vector<std::string>)>(control)}) {
+    // A syntax error: muparser's message, the equation and the position.
+    expect_error(run({"--map", "x = 1 - * x + u"}), 1,
+                 {"--map equation 1 'x = 1 - * x + u': syntax error", "position 9"});
+    // An unknown name, with the names that are known.
+    expect_error(run({"--map", "x = y + u", "--map", "y = b*q", "--param", "b=0.3"}), 1,
+                 {"--map equation 2 'y = b*q': unknown name 'q' at position 7",
+                  "variables: x, y, u", "parameters: b"});
+    // A state named twice.
+    expect_error(run({"--map", "x = x + u", "--map", "x = 2*x"}), 1,
+                 {"--map equation 2 'x = 2*x'", "the state 'x' is already named by equation 1"});
+    // A control that appears in no equation.
+    expect_error(run({"--map", "x = x + u2", "--map", "y = x"}), 1,
+                 {"--map", "control u1 appears in no equation"});
+    // dt <= 0, by --dt or by --param; and a flow without dt.
+    expect_error(run({"--flow", "x = -x + u", "--dt", "0"}), 1, {"--dt", "'0'", "> 0"});
+    expect_error(run({"--flow", "x = -x + u", "--dt", "-0.01"}), 1, {"--dt", "'-0.01'"});
+    expect_error(run({"--flow", "x = -x + u", "--param", "dt=0"}), 1,
+                 {"--flow", "dt must be > 0", "got 0"});
+    expect_error(run({"--flow", "x = -x + u"}), 1, {"--flow", "--dt"});
+    // The plant is a registry name or equations, never both.
+    expect_error(run({"--map", "x = x + u", "--plant", "henon"}), 1,
+                 {"--map and --plant cannot be combined"});
+    expect_error(run({"--flow", "x = -x + u", "--dt", "0.1", "--plant", "lorenz63"}), 1,
+                 {"--flow and --plant cannot be combined"});
+    expect_error(run({"--map", "x = x + u", "--flow", "x = -x + u"}), 1,
+                 {"--map and --flow cannot be combined"});
+    // --dt and --substeps belong to flows, and say a parameter once.
+    expect_error(run({"--map", "x = x + u", "--dt", "0.1"}), 1, {"--dt", "is a map"});
+    expect_error(run({"--plant", "henon", "--substeps", "2"}), 1,
+                 {"--substeps", "plant 'henon' is a map"});
+    expect_error(run({"--flow", "x = -x + u", "--dt", "0.1", "--param", "dt=0.2"}), 1,
+                 {"--dt and --param dt=... give the same parameter"});
+    // A parameter no equation uses.
+    expect_error(run({"--map", "x = x + u", "--param", "c=1"}), 1,
+                 {"--map", "parameter 'c' is used in no equation"});
+    EXPECT_FALSE(fs::exists(model));
+    EXPECT_FALSE(fs::exists(out));
+  }
+  // A model's recorded equations may not be combined with --dt for a map.
+  ASSERT_EQ(train(henon_map_flags()).code, 0);
+  expect_error(run_cli(fig4({"--model", model, "--dt", "0.1", "--out", out})), 1,
+               {"--model '" + model + "'", "--dt", "is a map"});
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST_F(CliTest, HelpDescribesEquationPlantsAndTheirRegion) {
+  for (const std::string command : {"train", "control", "orbits", "forecast"}) {
+    const auto r = run_cli({command, "--help"});
+    ASSERT_EQ(r.code, 0) << command;
+    for (const std::string flag : {"--map", "--flow", "--dt", "--substeps"}) {
+      EXPECT_NE(r.out.find(flag), std::string::npos) << command << " " << flag;
+    }
+    EXPECT_NE(r.out.find("[-1, 1]"), std::string::npos) << command << r.out;
+    const bool box = command != "forecast";
+    EXPECT_EQ(r.out.find("set another with --box-lower/--box-upper") != std::string::npos, box)
+        << command;
+  }
+}
+
+// ---------------------------------------------------------------- plants ----
+
+TEST_F(CliTest, PlantsListsEveryPlantWithItsParametersAndRegion) {
+  const auto r = run_cli({"plants"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(r.err.empty()) << r.err;
+  const auto names = ngrc::plant_names();
+  std::size_t at = 0;  // each plant's first line, in sorted order
+  for (const auto& name : names) {
+    const std::size_t found = ("\n" + r.out).find("\n" + name + ": ", at);
+    EXPECT_NE(found, std::string::npos) << name << " (in order)\n" << r.out;
+    if (found != std::string::npos) at = found + 1;
+  }
+  // Lozi: summary, states, controls and what they act on, parameters with
+  // default, range and description, the region and the reference.
+  const auto one = run_cli({"plants", "lozi"});
+  ASSERT_EQ(one.code, 0) << one.err;
+  EXPECT_EQ(one.out,
+            "lozi: x' = 1 - a |x| + y + u,  y' = b x\n"
+            "  time:       discrete (a map)\n"
+            "  states:     x, y\n"
+            "  controls:   u (u on x (additive))\n"
+            "  parameters:\n"
+            "    a          1.7          [-inf, inf]          slope of the tent |x|\n"
+            "    b          0.5          [-inf, inf]          contraction\n"
+            "  region:     box [-0.75, 0.8] x [-0.37, 0.4]\n"
+            "  reference:  Lozi, J. Phys. Colloq. 39, C5-9 (1978): a = 1.7, b = 0.5\n");
+  const auto logistic = run_cli({"plants", "logistic"});
+  EXPECT_NE(logistic.out.find("    r          3.9          [0, 4]"), std::string::npos)
+      << logistic.out;
+  const auto henon = run_cli({"plants", "henon"});
+  EXPECT_NE(henon.out.find("region:     polygon (-1.33, 0.42) (1.32, 0.133)"), std::string::npos)
+      << henon.out;
+}
+
+TEST_F(CliTest, PlantsJsonHoldsTheSameDescription) {
+  const auto all = json_of(run_cli({"plants", "--json"}));
+  ASSERT_TRUE(all.is_array());
+  EXPECT_EQ(all.size(), ngrc::plant_names().size());
+  const auto j = json_of(run_cli({"plants", "logistic", "--json"}));
+  EXPECT_EQ(j["name"], "logistic");
+  EXPECT_EQ(j["time"], "discrete");
+  EXPECT_EQ(j["states"], nlohmann::json::array({"x"}));
+  EXPECT_EQ(j["controls"], nlohmann::json::array({"u"}));
+  EXPECT_EQ(j["control_note"], "u on x (additive)");
+  ASSERT_EQ(j["parameters"].size(), 1U);
+  EXPECT_EQ(j["parameters"][0]["name"], "r");
+  EXPECT_EQ(j["parameters"][0]["default"], 3.9);
+  EXPECT_EQ(j["parameters"][0]["min"], 0.0);
+  EXPECT_EQ(j["parameters"][0]["max"], 4.0);
+  EXPECT_EQ(j["parameters"][0]["integer"], false);
+  EXPECT_EQ(j["region"]["kind"], "box");
+  EXPECT_EQ(j["region"]["lower"], nlohmann::json::array({0.0}));
+  EXPECT_EQ(j["region"]["upper"], nlohmann::json::array({1.0}));
+  EXPECT_NE(j["reference"].get<std::string>().find("May"), std::string::npos);
+  const auto lozi = json_of(run_cli({"plants", "lozi", "--json"}));
+  EXPECT_TRUE(lozi["parameters"][0]["min"].is_null()) << "unbounded: null";
+  const auto henon = json_of(run_cli({"plants", "henon", "--json"}));
+  EXPECT_EQ(henon["region"]["kind"], "polygon");
+  EXPECT_EQ(henon["region"]["vertices"].size(), 4U);
+}
+
+TEST_F(CliTest, PlantsRefusesAnUnknownName) {
+  expect_error(run_cli({"plants", "nope"}), 1,
+               {"unknown plant 'nope'", "henon", "logistic", "lozi", "tinkerbell"});
+  expect_error(run_cli({"plants", "nope", "--json"}), 1, {"unknown plant 'nope'"});
+}
+
+TEST_F(CliTest, OrbitsBoxFlagsMoveTheSearchAndAreChecked) {
+  const auto all = json_of(run_cli({"orbits", "--starts", "16", "--json"}));
+  EXPECT_EQ(all["count"], 2);
+  // A box around P_U2 (widened by half its width on each side): P_U2 only.
+  const auto u2 = json_of(run_cli(
+      {"orbits", "--starts", "16", "--box-lower=-1.2,-0.4", "--box-upper=-1.05,-0.3", "--json"}));
+  ASSERT_EQ(u2["count"], 1) << u2.dump();
+  EXPECT_NEAR(u2["orbits"][0]["points"][0][0].get<double>(), -1.13135447708950, 1e-9);
+  expect_error(run_cli({"orbits", "--box-lower=0,0"}), 1,
+               {"--box-lower/--box-upper", "need 2 value(s) each", "got 2 and 0"});
+  expect_error(run_cli({"orbits", "--box-lower=0,1", "--box-upper=1,1"}), 1,
+               {"--box-lower/--box-upper", "box component 2", "lower 1 and upper 1"});
+  expect_error(run_cli({"orbits", "--box-lower=0,nan", "--box-upper=1,1"}), 1,
+               {"--box-lower", "'nan'"});
+}
+
+}  // namespace
+
+namespace {
+
+// ngrc forecast on the Henon map: --out writes the results folder; a list of
+// alphas with --validation-time reports every alpha and the chosen one; bad
+// input exits 1 with one message naming the flag and writes nothing.
+TEST_F(CliTest, ForecastWritesItsFolderAndRefusesBadInput) {
+  const std::vector<std::string> henon{"forecast", "--plant",        "henon", "--start",
+                                       "0.1,0.1",  "--points",       "100",   "--warmup-time",
+                                       "50",       "--horizon-time", "20"};
+  const auto out = path("forecast");
+  const auto r = run_cli(concat(
+      henon, {"--alpha", "1e-10,1e-2", "--validation-time", "10", "--out", out, "--no-render"}));
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const std::string f : {"forecast.csv", "summary.json", "run.json", "forecast.gp"}) {
+    EXPECT_TRUE(fs::exists(fs::path(out) / f)) << f;
+  }
+  const std::string csv = slurp(fs::path(out) / "forecast.csv");
+  EXPECT_EQ(csv.substr(0, csv.find('\n')), "trial,step,time,x,x_forecast,y,y_forecast");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 21);  // header + 20 points
+  const auto summary = nlohmann::json::parse(slurp(fs::path(out) / "summary.json"));
+  EXPECT_EQ(summary["status"], "ok");
+  ASSERT_EQ(summary["alphas"].size(), 2u);
+  // The quadratic features hold the Henon map exactly: the smaller alpha
+  // validates (and forecasts) far better and is chosen.
+  EXPECT_EQ(summary["alpha"], 1e-10);
+  EXPECT_LT(summary["alphas"][0]["validation_nrmse"].get<double>(),
+            summary["alphas"][1]["validation_nrmse"].get<double>());
+  EXPECT_EQ(summary["nrmse"], summary["alphas"][0]["nrmse"]);
+  // W = 50, M = 100, V = 10: the validation forecast starts at 50 + 89 - 1
+  // and ends at t0 - 2 = 147, before the test forecast's start 149.
+  EXPECT_EQ(summary["validation_steps"], 10);
+  EXPECT_EQ(summary["validation_start_index"], 138);
+  EXPECT_EQ(summary["start_index"], 149);
+  const auto run = nlohmann::json::parse(slurp(fs::path(out) / "run.json"));
+  EXPECT_EQ(run["config"]["training"]["alpha"], nlohmann::json::array({1e-10, 1e-2}));
+  EXPECT_EQ(run["config"]["training"]["validation_time"], 10.0);
+
+  const auto bad = path("bad");
+  auto refused = [&](std::vector<std::string> extra, std::vector<std::string> needles) {
+    expect_error(run_cli(concat(concat(henon, extra), {"--out", bad})), 1, needles);
+    EXPECT_FALSE(fs::exists(bad));
+  };
+  refused({"--alpha", "-1"}, {"--alpha", "'-1'", ">= 0"});
+  refused({"--alpha", "1e-3,"}, {"--alpha", "''"});
+  refused({"--alpha", "1e-3", "--validation-time", "1"},
+          {"--validation-time", "at least 2 points"});
+  refused({"--alpha", "1e-3", "--validation-time", "100"},
+          {"--validation-time", "M - V - 1 = -1 of the 100 training samples"});
+  // A plant whose own trajectory diverges has nothing to forecast.
+  refused({"--param", "a=9"}, {"(data_diverged)", "henon left the finite numbers at step"});
 }
 
 }  // namespace

@@ -5,12 +5,15 @@
 
 #include <gtest/gtest.h>
 #include <filesystem>
+#include <map>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 
 #include "ngrc/core/error.hpp"
 #include "ngrc/core/io.hpp"
 #include "ngrc/core/plant.hpp"
+#include "ngrc/experiments/experiments.hpp"
 
 namespace {
 
@@ -83,7 +86,7 @@ TEST(ExperimentConfig, KindIsRequiredAndTheOldFigureKeyIsExplained) {
   EXPECT_HAS(error_of("figure = \"fig7\"\n"), "'figure' is no longer read");
   const auto bad = error_of("kind = \"fig9\"\n");
   EXPECT_HAS(bad, "bad.toml:1: key 'kind'");
-  EXPECT_HAS(bad, "attractor, prediction_sweep, control_task or noise_sweep");
+  EXPECT_HAS(bad, "attractor, prediction_sweep, control_task, noise_sweep or forecast");
 }
 
 TEST(ExperimentConfig, BadEnumAndCrossFieldErrors) {
@@ -121,8 +124,10 @@ TEST(ExperimentConfig, PlantParametersOverrideOnlyTheNamedPlantsDefaults) {
 TEST(ExperimentConfig, UnknownPlantParameterNamesFileLineAndKey) {
   EXPECT_EQ(error_of(kSweep + "[plant.parameters]\nq = 1\n"),
             "bad.toml:6: key 'plant.parameters.q': henon has no parameter 'q' (a, b, g)");
-  EXPECT_EQ(error_of(kSweep + "[plant]\nname = \"duffing\"\n"),
-            "bad.toml:6: key 'plant.name': unknown plant 'duffing' (known: henon, henon-mimo)");
+  std::string known;  // every registered plant, sorted
+  for (const auto& n : ngrc::plant_names()) known += (known.empty() ? "" : ", ") + n;
+  EXPECT_EQ(error_of(kSweep + "[plant]\nname = \"nope\"\n"),
+            "bad.toml:6: key 'plant.name': unknown plant 'nope' (known: " + known + ")");
   ngrc::ExperimentConfig config = ngrc::parse_experiment_config(kSweep, "ok.toml");
   EXPECT_EQ(override_error(config, "plant.parameters.h=2"),
             "--set 'plant.parameters.h=2': key 'plant.parameters.h': henon has no parameter 'h' "
@@ -240,6 +245,111 @@ TEST(ExperimentConfig, PaperFilesLoad) {
     ++files;
   }
   EXPECT_GE(files, 7);
+}
+
+// ---- Plants from equations ([plant] map / flow) ---------------------------
+
+const std::string kHenonEquations =
+    "[plant]\nmap = [\"x = 1 - a*x^2 + y + u\", \"y = b*x\"]\n"
+    "[plant.parameters]\na = 1.4\nb = 0.3\n";
+
+TEST(ExperimentConfig, PlantFromMapEquations) {
+  const auto config = ngrc::parse_experiment_config(kTask + kHenonEquations, "eq.toml");
+  const auto& plant = std::get<ngrc::ControlTaskConfig>(config).plant;
+  EXPECT_TRUE(plant.name.empty());
+  ASSERT_EQ(plant.map.size(), 2U);
+  const auto made = plant.make();
+  EXPECT_EQ(made->name(), "map");
+  EXPECT_EQ(made->state_names(), (std::vector<std::string>{"x", "y"}));
+  EXPECT_EQ(made->control_dim(), 1);
+  EXPECT_EQ(made->spec(), plant.spec());
+  // The resolved file round-trips.
+  const auto again = ngrc::parse_experiment_config(ngrc::config_to_toml(config), "again.toml");
+  EXPECT_EQ(std::get<ngrc::ControlTaskConfig>(again).plant.spec(), plant.spec());
+}
+
+TEST(ExperimentConfig, PlantFromFlowEquationsTakesDtAndSubsteps) {
+  const auto config = ngrc::parse_experiment_config(
+      "kind = \"attractor\"\n[plant]\nflow = [\"x = s*(y - x) + u\", \"y = x*(r - z) - y\", "
+      "\"z = x*y - q*z\"]\n[plant.parameters]\ns = 10\nr = 28\nq = 2.6666666666666665\n"
+      "dt = 0.01\nsubsteps = 2\n",
+      "lorenz.toml");
+  const auto made = std::get<ngrc::AttractorConfig>(config).plant.make();
+  EXPECT_EQ(made->name(), "flow");
+  EXPECT_TRUE(made->info().continuous_time);
+  EXPECT_EQ(ngrc::parameter_value(*made, "dt"), 0.01);
+  EXPECT_EQ(ngrc::parameter_value(*made, "substeps"), 2.0);
+}
+
+TEST(ExperimentConfig, PlantEquationErrorsNameFileLineAndKey) {
+  EXPECT_EQ(error_of(kTask + "[plant]\nname = \"henon\"\nmap = [\"x = x\"]\n"),
+            "bad.toml:6: key 'plant.name': give a plant name or plant.map, not both");
+  EXPECT_HAS(error_of(kTask + "[plant]\nmap = [\"x = 1 - q*x\"]\n"), "bad.toml:6: key 'plant.map'");
+  EXPECT_HAS(error_of(kTask + "[plant]\nmap = [\"x = 1 - q*x\"]\n"),
+             "map equation 1 'x = 1 - q*x': unknown name 'q' at position 9");
+  EXPECT_HAS(error_of(kTask + "[plant]\nflow = [\"x = -x + u\"]\n[plant.parameters]\ndt = 0\n"),
+             "dt must be > 0");
+  EXPECT_HAS(error_of(kTask + "[plant]\nmap = [\"x = x + u\"]\n[plant.parameters]\nc = 1\n"),
+             "parameter 'c' is used in no equation");
+  EXPECT_HAS(error_of(kTask + "[plant]\nmap = [\"x = x\"]\nflow = [\"x = x\"]\n"),
+             "give map or flow, not both");
+  EXPECT_HAS(error_of(kTask + "[plant]\nmap = [1]\n"), "key 'plant.map[0]'");
+}
+
+// Acceptance (issue 7): Henon given as equations gives the built-in's
+// iteration counts for the paper's three control tasks (48/50/44 at K = 0.9)
+// and weights within 1e-14 of the built-in's. The paper's files draw the
+// training starts from the built-in's trapping polygon, the equations plant
+// from its default box [-1, 1]^2, so the data differ; the counts agree anyway.
+// With the same training box for both (the polygon's bounding box) the data
+// agree to rounding and so do the weights; written as a*x*x, the equation is
+// the built-in's arithmetic and every bit agrees.
+TEST(ExperimentConfig, HenonAsEquationsMatchesTheBuiltInOnThePapersControlTasks) {
+  const auto dir = std::filesystem::path(NGRC_SOURCE_DIR) / "apps/paper/figures";
+  const std::map<std::string, int> paper{{"fig4", 48}, {"fig5", 50}, {"fig6", 44}};
+  const ngrc::ControlMetrics metrics;
+  for (const auto& [figure, expected] : paper) {
+    for (const bool same_box : {false, true}) {
+      for (const char* x_equation : {"x = 1 - a*x^2 + y + u", "x = 1 - a*x*x + y + u"}) {
+        auto builtin_config = std::get<ngrc::ControlTaskConfig>(
+            ngrc::load_experiment_config(dir / (figure + ".toml")));
+        ASSERT_EQ(builtin_config.plant.name, "henon");
+        ASSERT_EQ(builtin_config.plant.parameters.at("g"), 1.0);  // u enters with gain 1
+        if (same_box) {
+          builtin_config.training.data.box_lower = {-1.33, -0.5};
+          builtin_config.training.data.box_upper = {1.32, 0.42};
+        }
+        auto equations_config = builtin_config;
+        equations_config.plant.name.clear();
+        equations_config.plant.map = {x_equation, "y = b*x"};
+        equations_config.plant.parameters = {{"a", builtin_config.plant.parameters.at("a")},
+                                             {"b", builtin_config.plant.parameters.at("b")}};
+        const auto builtin = ngrc::run_control_task(builtin_config);
+        const auto equations = ngrc::run_control_task(equations_config);
+        const std::string what = figure + ", " + x_equation + (same_box ? ", same box" : "");
+        ASSERT_TRUE(builtin.ok()) << builtin.message;
+        ASSERT_TRUE(equations.ok()) << equations.message;
+        ASSERT_EQ(builtin.runs.size(), equations.runs.size());
+        for (std::size_t g = 0; g < builtin.runs.size(); ++g) {
+          EXPECT_EQ(builtin.runs[g].status, equations.runs[g].status) << what;
+          EXPECT_EQ(builtin.runs[g].settled_at(metrics), equations.runs[g].settled_at(metrics))
+              << what << ", K = " << builtin.gains[g];
+        }
+        const auto* k09 = equations.at_gain(0.9);
+        ASSERT_NE(k09, nullptr);
+        if (!same_box) EXPECT_EQ(k09->settled_at(metrics), std::optional<int>(expected)) << what;
+        if (same_box) {
+          ASSERT_EQ(builtin.fit.weights.rows(), equations.fit.weights.rows());
+          ASSERT_EQ(builtin.fit.weights.cols(), equations.fit.weights.cols());
+          const double diff = (builtin.fit.weights - equations.fit.weights).cwiseAbs().maxCoeff();
+          EXPECT_LE(diff, 1e-14) << what;
+          if (std::string_view(x_equation).find("x*x") != std::string_view::npos) {
+            EXPECT_EQ(diff, 0.0) << what;
+          }
+        }
+      }
+    }
+  }
 }
 
 }  // namespace

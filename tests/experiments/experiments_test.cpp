@@ -230,6 +230,8 @@ TEST(PredictionSweep, CleanTestReadingEqualsAnIndependentRecomputation) {
   config.alpha_search.include_zero = false;
   config.alpha_search.refine_iterations = 0;
   config.noise = ngrc::NoiseReading::process_clean_test;
+  // The paper's escape rule: the dataset the bounds below were set on.
+  config.training.on_escape = ngrc::EscapeAction::discard;
   const auto clean = ngrc::run_prediction_sweep(config, two_threads());
   config.noise = ngrc::NoiseReading::process;
   const auto noisy = ngrc::run_prediction_sweep(config, two_threads());
@@ -257,12 +259,13 @@ TEST(PredictionSweep, CleanTestReadingEqualsAnIndependentRecomputation) {
     Scores s;
     for (int j = 0; j < m_test; ++j) {
       // Test sample j predicts the state after row 14 + j of the trajectory.
-      const Eigen::Index i = 14 + j;
-      const double f = 1.0 - 1.4 * data.states(i, 0) * data.states(i, 0) + data.states(i, 1) +
-                       data.controls(i, 0);
+      const auto [seg, i] = data.sample_origin(14 + j);
+      const auto& states = data.segments[static_cast<std::size_t>(seg)].states;
+      const auto& controls = data.segments[static_cast<std::size_t>(seg)].controls;
+      const double f = 1.0 - 1.4 * states(i, 0) * states(i, 0) + states(i, 1) + controls(i, 0);
       s.clean += std::pow(predicted(0, j) - f, 2);
-      s.noisy += std::pow(predicted(0, j) - data.states(i + 1, 0), 2);
-      s.noise += std::pow(data.states(i + 1, 0) - f, 2);
+      s.noisy += std::pow(predicted(0, j) - states(i + 1, 0), 2);
+      s.noise += std::pow(states(i + 1, 0) - f, 2);
     }
     s.clean = std::sqrt(s.clean / m_test);
     s.noisy = std::sqrt(s.noisy / m_test);
