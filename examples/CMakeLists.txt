@@ -1,5 +1,5 @@
 # Examples are real programs; CI builds and runs each one (ctest -L example).
-foreach(name control_henon)
+foreach(name control_henon custom_plant)
   add_executable(example_${name} ${name}.cpp)
   target_link_libraries(example_${name} PRIVATE ngrc::core)
   if(NGRC_BUILD_TESTS)

@@ -22,3 +22,8 @@ endif()
 # what a user reads is what CI builds against the installed package.
 add_executable(ngrc_consumer ${CMAKE_CURRENT_SOURCE_DIR}/../../examples/control_henon.cpp)
 target_link_libraries(ngrc_consumer PRIVATE ngrc::core)
+
+# A plant of the user's own, registered at run time against the installed core.
+add_executable(ngrc_consumer_custom_plant
+  ${CMAKE_CURRENT_SOURCE_DIR}/../../examples/custom_plant.cpp)
+target_link_libraries(ngrc_consumer_custom_plant PRIVATE ngrc::core)
