@@ -4,31 +4,12 @@
 //   build/release/bench/ngrc_bench
 //
 // The control-step benchmark also counts heap allocations inside the timed
-// loop (operator new is instrumented below); the "allocs/step" counter must
-// read 0.
+// loop (operator new is instrumented by tests/allocation_counter.hpp); the
+// "allocs/step" counter must read 0.
 #include <benchmark/benchmark.h>
 
-#include <atomic>
-#include <cstdlib>
-#include <new>
-
+#include "allocation_counter.hpp"
 #include "ngrc/ngrc.hpp"
-
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-void* operator new(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
-}
 
 namespace {
 

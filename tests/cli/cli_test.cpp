@@ -870,38 +870,10 @@ TEST_F(CliTest, SigtermStopsAReproductionAndRemovesItsTemporary) {
 // ------------------------------------------ training data and quality ----
 // Issue 7: segments, collinear features, one-step NRMSE.
 
-// The Lozi map, registered under a test-local name (contract A): piecewise
-// linear, so the default monomial features cannot represent it.
-class CliTestLozi final : public ngrc::PlantBase<CliTestLozi> {
- public:
-  static ngrc::PlantInfo describe() {
-    return {.name = "cli-test-lozi",
-            .summary = "x' = 1 - a |x| + y + u,  y' = b x",
-            .reference = "Lozi, J. Phys. Colloq. 39, C5-9 (1978)",
-            .states = {"x", "y"},
-            .controls = {"u"},
-            .control_note = "u on x",
-            .parameters = {{"a", 1.7, "slope"}, {"b", 0.5, "contraction"}},
-            .region = ngrc::Region::box({-1.5, -0.8}, {1.5, 0.8})};
-  }
-  explicit CliTestLozi(const ngrc::ParameterMap& overrides) : PlantBase(describe(), overrides) {}
-  void step(std::span<const double> x, std::span<const double> u,
-            std::span<double> next) const noexcept override {
-    next[0] = 1.0 - parameter(0) * std::abs(x[0]) + x[1] + u[0];
-    next[1] = parameter(1) * x[0];
-  }
-};
-
-// The name of a Lozi plant: the built-in "lozi" once it exists, else this
-// one, registered on first use.
+// The Lozi map: piecewise linear, so the default monomial features cannot
+// represent it.
 std::string lozi_plant() {
-  static const std::string name = [] {
-    const auto names = ngrc::plant_names();
-    if (std::find(names.begin(), names.end(), "lozi") != names.end()) return std::string("lozi");
-    ngrc::register_plant<CliTestLozi>();
-    return std::string("cli-test-lozi");
-  }();
-  return name;
+  return "lozi";
 }
 
 std::size_t count_of(const std::string& text, const std::string& needle) {
