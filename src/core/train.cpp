@@ -92,6 +92,8 @@ FeatureSpec default_feature_spec(const Plant& plant) {
   for (int k = 0; k < plant.state_dim(); ++k) spec.observed.push_back(k);
   spec.outputs.clear();
   for (int k = 0; k < plant.control_dim() && k < plant.state_dim(); ++k) spec.outputs.push_back(k);
+  // A plant without controls can only be forecast: predict every component.
+  if (plant.control_dim() == 0) spec.outputs = spec.observed;
   return spec;
 }
 

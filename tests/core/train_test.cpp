@@ -21,32 +21,9 @@ using ngrc::TrainStatus;
 const ngrc::HenonMap kHenon({}, false);
 
 // The Lozi map (Lozi 1978), x' = 1 - a |x| + y + u, y' = b x: piecewise
-// linear, so no polynomial represents it. The built-in "lozi" when it is
-// registered, else this test-local one.
-class TestLozi final : public ngrc::PlantBase<TestLozi> {
- public:
-  static ngrc::PlantInfo describe() {
-    return {.name = "train-test-lozi",
-            .summary = "x' = 1 - a |x| + y + u,  y' = b x",
-            .reference = "Lozi, J. Phys. Colloq. 39, C5-9 (1978)",
-            .states = {"x", "y"},
-            .controls = {"u"},
-            .control_note = "u on x",
-            .parameters = {{"a", 1.7, "slope"}, {"b", 0.5, "contraction"}},
-            .region = ngrc::Region::box({-1.5, -0.8}, {1.5, 0.8})};
-  }
-  explicit TestLozi(const ngrc::ParameterMap& overrides) : PlantBase(describe(), overrides) {}
-  void step(std::span<const double> x, std::span<const double> u,
-            std::span<double> next) const noexcept override {
-    next[0] = 1.0 - parameter(0) * std::abs(x[0]) + x[1] + u[0];
-    next[1] = parameter(1) * x[0];
-  }
-};
-
+// linear, so no polynomial represents it.
 std::unique_ptr<ngrc::Plant> lozi() {
-  const auto names = ngrc::plant_names();
-  if (std::find(names.begin(), names.end(), "lozi") != names.end()) return ngrc::make_plant("lozi");
-  return std::make_unique<TestLozi>(ngrc::ParameterMap{});
+  return ngrc::make_plant("lozi");
 }
 
 void expect_invalid(const TrainOptions& o, const std::string& fragment,
@@ -91,6 +68,19 @@ TEST(DefaultFeatureSpec, IsThePapersSpecAndOneOutputPerControl) {
   EXPECT_EQ(mimo.outputs, (std::vector<int>{0, 1}));
   EXPECT_EQ(mimo.observed, (std::vector<int>{0, 1}));
   EXPECT_EQ(mimo.orders, (std::vector<int>{2}));
+}
+
+// A plant without controls (here a flow from equations) can only be
+// forecast, so every component is predicted and the spec validates.
+TEST(DefaultFeatureSpec, APlantWithoutControlsPredictsEveryComponent) {
+  ngrc::PlantSpec lorenz;
+  lorenz.equations = {"x = s*(y - x)", "y = x*(r - z) - y", "z = x*y - q*z"};
+  lorenz.continuous_time = true;
+  lorenz.parameters = {{"s", 10.0}, {"r", 28.0}, {"q", 8.0 / 3.0}, {"dt", 0.025}};
+  const auto spec = ngrc::default_feature_spec(*ngrc::make_plant(lorenz));
+  EXPECT_EQ(spec.control_dim, 0);
+  EXPECT_EQ(spec.outputs, (std::vector<int>{0, 1, 2}));
+  EXPECT_NO_THROW(spec.validate());
 }
 
 TEST(TrainModel, PaperDefaultsLearnHenonExactlyAndRecordTheRun) {

@@ -93,7 +93,8 @@ struct TrainResult {
 
 /// The features spec the paper uses for `plant`: all state components
 /// observed, component 0 predicted, k = 1, order {2}, c = 1. For a plant with
-/// several controls, one output per control (components 0 .. d_u - 1).
+/// several controls, one output per control (components 0 .. d_u - 1); for a
+/// plant without controls (only forecast), every component.
 [[nodiscard]] FeatureSpec default_feature_spec(const Plant& plant);
 
 [[nodiscard]] TrainResult train_model(const Plant& plant, const TrainOptions& options);
