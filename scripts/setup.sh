@@ -7,7 +7,7 @@ packages=(
   g++ cmake make git
   libeigen3-dev libcli11-dev libtomlplusplus-dev nlohmann-json3-dev libfmt-dev libtbb-dev
   googletest libgtest-dev libbenchmark-dev librapidcheck-dev
-  libmuparser-dev libboost-dev  # plants and features from equations; Boost.Odeint
+  libmuparser-dev  # plants and feature terms from equations
   gnuplot-nox
   clang-format clang-tidy
   clang libclang-rt-14-dev  # the libFuzzer harnesses (fuzz/, cmake --preset fuzz)
