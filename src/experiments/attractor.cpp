@@ -13,7 +13,8 @@ AttractorResult run_attractor(const AttractorConfig& config) {
   const auto plant = config.plant.make();
   const int ds = plant->state_dim();
   AttractorResult result;
-  const Region region = plant->sampling_region();
+  const Region region = config.box_lower.empty() ? plant->sampling_region()
+                                                 : Region::box(config.box_lower, config.box_upper);
   result.region = region.vertices();
 
   // A start drawn uniformly in the region, a transient, then `points`
@@ -51,6 +52,8 @@ AttractorResult run_attractor(const AttractorConfig& config) {
   }
 
   OrbitOptions orbit_options;
+  orbit_options.box_lower = config.box_lower;
+  orbit_options.box_upper = config.box_upper;
   orbit_options.period = 1;
   result.fixed_points = find_periodic_orbits(*plant, orbit_options);
   orbit_options.period = config.period;

@@ -173,7 +173,15 @@ TrainOptions TrainingSettings::options(const FeatureSpec& spec, std::uint64_t se
 
 void AttractorConfig::validate(const SettingLocator& at) const {
   check_experiment_name(name, at);
-  (void)plant.make(at);
+  const auto p = plant.make(at);
+  OrbitOptions box;
+  box.box_lower = box_lower;
+  box.box_upper = box_upper;
+  try {
+    box.validate(*p);
+  } catch (const InputError& e) {
+    fail(at, box_lower.size() == box_upper.size() ? "box_upper" : "box_lower", e.what());
+  }
   if (points < 1 || points > kMaxAttractorPoints) {
     fail(at, "points", fmt::format("must be in 1..{}, got {}", kMaxAttractorPoints, points));
   }

@@ -81,6 +81,18 @@ TEST(ExperimentConfig, OutOfRangeNamesKeyAndValue) {
   EXPECT_HAS(big, "got 2147483648");
 }
 
+TEST(ExperimentConfig, AttractorBoxNamesFileLineAndKey) {
+  const std::string head = "kind = \"attractor\"\nname = \"a\"\n";
+  const auto size = error_of(head + "box_lower = [-1.0]\nbox_upper = [1.0]\n");
+  EXPECT_HAS(size, "bad.toml:4: key 'box_upper'");
+  EXPECT_HAS(size, "need 2 value(s) each");
+  const auto order = error_of(head + "box_lower = [1.0, 0.0]\nbox_upper = [-1.0, 1.0]\n");
+  EXPECT_HAS(order, "key 'box_upper'");
+  EXPECT_HAS(order, "lower < upper");
+  const auto one = error_of(head + "box_lower = [1.0, 0.0]\n");
+  EXPECT_HAS(one, "key 'box_lower'");
+}
+
 TEST(ExperimentConfig, KindIsRequiredAndTheOldFigureKeyIsExplained) {
   EXPECT_HAS(error_of("trials = 3\n"), "missing key 'kind'");
   EXPECT_HAS(error_of("figure = \"fig7\"\n"), "'figure' is no longer read");

@@ -47,6 +47,21 @@ TEST(Attractor, OrbitsAndRegion) {
   EXPECT_LT(r.attractor.cwiseAbs().maxCoeff(), 1.5);
 }
 
+// A plant with no known trapping region gets a box (issue 7): the orbit
+// starts in it and fixed points are sought from it (widened by box_margin).
+// A box around P_U2 alone finds P_U2 alone.
+TEST(Attractor, ABoxSetsWhereOrbitsAreSought) {
+  ngrc::AttractorConfig config;
+  config.box_lower = {-1.2, -0.4};
+  config.box_upper = {-1.0, -0.3};
+  config.period = 2;
+  const auto r = ngrc::run_attractor(config);
+  ASSERT_TRUE(r.ok()) << r.message;
+  ASSERT_EQ(r.fixed_points.size(), 1U);
+  EXPECT_NEAR(r.fixed_points[0].points(0, 0), -1.13135, 1e-5);
+  EXPECT_TRUE(r.region.empty());  // a box, not the trapping polygon
+}
+
 TEST(Attractor, ADivergingOrbitIsAFailure) {
   ngrc::AttractorConfig config;
   config.name = "wild";

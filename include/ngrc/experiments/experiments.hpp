@@ -216,6 +216,9 @@ struct AttractorConfig {
   int points = 500;      ///< attractor points kept
   int transient = 1000;  ///< iterations discarded first
   int period = 4;        ///< the higher orbit shown
+  /// Where the orbit starts and fixed points and orbits are sought (OrbitOptions'
+  /// box, widened by box_margin); empty: the plant's region.
+  std::vector<double> box_lower, box_upper;
   template <class V>
   void visit_fields(V& v) {
     visit_experiment_header(v, name, seed_stream, seed);
@@ -223,6 +226,10 @@ struct AttractorConfig {
     v("points", points, Limits{1, kMaxAttractorPoints}, "attractor points kept");
     v("transient", transient, Limits{0, kMaxAttractorPoints}, "iterations discarded first");
     v("period", period, Limits{2, kMaxOrbitPeriod}, "period of the orbits found");
+    v("box_lower", box_lower, kAny,
+      "lower corner of the box the orbit starts in and orbits are sought from (empty: the "
+      "plant's region)");
+    v("box_upper", box_upper, kAny, "upper corner of that box");
   }
   /// Throws InputError naming the key (see SettingLocator).
   void validate(const SettingLocator& at = key_only) const;
