@@ -382,7 +382,7 @@ Expression::Expression(std::string_view text, const std::vector<std::string>& va
   };
   auto rethrow = [&](const mu::ParserError& e) {
     const int pos = e.GetPos() + position_offset + 1;
-    const std::string token = e.GetToken();
+    const std::string& token = e.GetToken();
     if (e.GetCode() == mu::ecUNASSIGNABLE_TOKEN && is_identifier(token)) {
       fail(what, "unknown name '" + token + "' at position " + std::to_string(pos) + " (" +
                      describe_names() + ")");

@@ -180,7 +180,11 @@ Model Model::from_json(const nlohmann::json& j, const std::string& where) {
   if (!j["format"].is_string() || j["format"].get<std::string>() != kModelFormat) {
     fail("key 'format' must be \"ngrc-model\", got " + brief(j["format"]));
   }
-  if (!j["version"].is_number_integer() || !(j["version"] == 1 || j["version"] == kModelVersion)) {
+  const auto& version = j["version"];
+  const bool known_version =
+      version.is_number_integer() &&
+      (version.get<long long>() == 1 || version.get<long long>() == kModelVersion);
+  if (!known_version) {
     fail("unsupported model version " + brief(j["version"]) +
          " (this build reads versions 1 and 2)");
   }
