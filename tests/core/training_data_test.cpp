@@ -316,7 +316,7 @@ TEST(TrainingData, SameSeedGivesBitIdenticalData) {
   }
   EXPECT_EQ(a.train.features, b.train.features);
   EXPECT_EQ(a.test.targets, b.test.targets);
-  EXPECT_NE(a.segments[0].states, c.segments[0].states);
+  EXPECT_NE(a.train.features, c.train.features);  // same shape; segments may differ in length
 }
 
 // ---- segments ------------------------------------------------------------------------
