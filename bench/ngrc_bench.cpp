@@ -55,6 +55,46 @@ void BM_ControlStep(benchmark::State& state) {
 }
 BENCHMARK(BM_ControlStep);
 
+// The online controller alone (online_controller.hpp): one measurement in,
+// u out (delay line -> features -> F_hat -> Eq. 8 -> limits), on the states
+// of the P_U1 -> P_U2 run, replayed; reset() (allocation-free) every 1000
+// steps. Arg 1 adds binding limits (u >= -1, |du| <= 0.25).
+void BM_OnlineControllerStep(benchmark::State& state) {
+  const auto plant = ngrc::make_plant("henon");
+  const ngrc::Model model = paper_model(*plant);
+  const auto target = ngrc::DesiredTrajectory::fixed_point(*plant, model.spec(), 2);
+  const ngrc::ActuatorLimits limits =
+      state.range(0) == 0 ? ngrc::ActuatorLimits{} : ngrc::ActuatorLimits{{-1.0}, {}, {0.25}};
+  const Eigen::VectorXd x0 = ngrc::find_orbit(*plant, 1, 1).points.row(0).transpose();
+  ngrc::ClosedLoopOptions options;
+  options.steps = 1000;
+  options.limits = limits;
+  const ngrc::Controller law(model, Eigen::MatrixXd::Constant(1, 1, 0.9));
+  const auto run =
+      ngrc::run_closed_loop(*plant, model, law, target, std::span(x0.data(), 2), options);
+  const Eigen::MatrixXd states = run.states.transpose();  // one column per measurement
+  ngrc::OnlineController controller(law, target, limits);
+  const long n = states.cols() - 1;
+  long i = 0;
+  long steps = 0;
+  const long before = g_allocations.load();
+  for (auto _ : state) {
+    if (i == n) {
+      controller.reset();
+      i = 0;
+    }
+    const auto u = controller.step(std::span(states.col(i).data(), 2));
+    benchmark::DoNotOptimize(u.data());
+    ++i;
+    ++steps;
+  }
+  state.counters["allocs/step"] = benchmark::Counter(
+      static_cast<double>(g_allocations.load() - before) / static_cast<double>(steps));
+  state.counters["saturated/step"] =
+      benchmark::Counter(static_cast<double>(run.saturated_steps) / static_cast<double>(n));
+}
+BENCHMARK(BM_OnlineControllerStep)->Arg(0)->Arg(1);
+
 // The control law alone (Eq. 8) on a fixed feature vector.
 void BM_ControlLaw(benchmark::State& state) {
   const auto plant = ngrc::make_plant("henon");

@@ -1,5 +1,6 @@
 // ngrc control: train (or load) a model and run one closed-loop task with the
-// control law of Eq. 8 (controller.hpp, closed_loop.hpp).
+// control law of Eq. 8 (controller.hpp, closed_loop.hpp), optionally through
+// actuator limits (--u-min/--u-max/--u-rate, actuator_limits.hpp).
 #include <fmt/format.h>
 
 #include <filesystem>
@@ -33,6 +34,7 @@ struct ControlFlags {
   PlantFlags plant;
   FeatureFlags features;
   TrainFlags train;
+  ActuatorFlags actuator;
   std::string model;
   std::string target;
   std::string x0;
@@ -80,6 +82,7 @@ int run_control(const ControlFlags& flags, Context& ctx) {
   ClosedLoopOptions loop = flags.loop;
   if (!flags.noise.empty()) loop.process_noise = expand_sigmas(flags.noise, *plant, "--noise");
   loop.seed = derive_seed(seed, {kProcessNoiseStream});
+  loop.limits = flags.actuator.resolve(plant->control_dim());
   loop.validate(*plant);
   const ControlMetrics metrics;
   const std::uint64_t model_error_seed = derive_seed(seed, {kModelErrorStream});
@@ -122,7 +125,7 @@ int run_control(const ControlFlags& flags, Context& ctx) {
   nlohmann::json features;
   to_json(features, model.spec());
   const nlohmann::json model_json = learned->to_json();
-  nlohmann::json summary = run_summary_json(result, metrics);
+  nlohmann::json summary = run_summary_json(result, metrics, loop.limits);
   summary.update(nlohmann::json{
       {"format", "ngrc-control-summary"},
       {"version", 2},
@@ -188,6 +191,10 @@ int run_control(const ControlFlags& flags, Context& ctx) {
         format_double(metrics.settle_threshold), settled ? std::to_string(*settled) : "none",
         metrics.rmse_begin, metrics.rmse_end,
         rmse ? fmt::format("{:.3g}", *rmse) : "n/a (run shorter)", result.relative_error.back());
+    if (loop.limits.active()) {
+      ctx.err << fmt::format("ngrc: actuator limits changed u at {} of {} steps\n",
+                             result.saturated_steps, result.controls.rows());
+    }
   }
   if (folder) {
     ctx.err << fmt::format("ngrc: wrote {}/trajectory.csv and {}/summary.json\n", flags.out,
@@ -218,12 +225,17 @@ void add_control_command(CLI::App& app, Context& ctx) {
       "row) and\nDIR/summary.json as one unit (a temporary DIR.tmp-* renamed to DIR), only once "
       "the run has\nsucceeded. An existing DIR is replaced only if ngrc wrote it (it holds "
       ".ngrc-output) or it is empty.\n"
+      "Actuator limits: --u-min/--u-max clamp every u_i into [u_min, u_max]; --u-rate also "
+      "clamps\n|u_i - u_i-1| from the second step on. The summary counts the steps whose u was "
+      "changed\n(saturated_steps); while a limit binds, Eq. 10 becomes e_i+1 = K e_i + W_u "
+      "(u_sat,i - u_i).\n"
       "Exit codes: 0 when the run completes, including a run that diverged (status \"diverged\" "
       "and\ndiverged_at in the summary); 1 bad input or failed training; 2 bad command line.");
   flags->plant.add(*cmd);
   flags->features.add(*cmd);
   flags->train.add(*cmd, "--train-noise",
                    "seed: training data, process noise and model error (see below)");
+  flags->actuator.add(*cmd);
   CLI::Option* model_option =
       cmd->add_option("--model", flags->model,
                       "load this model file (from ngrc train) instead of training one; the "

@@ -438,6 +438,30 @@ TrainOptions TrainFlags::resolve(const Plant& plant, FeatureSpec features) const
   return options;
 }
 
+// ---- ActuatorFlags ----------------------------------------------------------
+
+void ActuatorFlags::add(CLI::App& cmd) {
+  options.push_back(add_reals(cmd, "--u-min", u_min, Number::real(kAny),
+                              "actuator lower bound: u is clamped to >= this, one value for "
+                              "every control or one per control (default: none)")
+                        ->type_name("U"));
+  options.push_back(add_reals(cmd, "--u-max", u_max, Number::real(kAny),
+                              "actuator upper bound: u is clamped to <= this, one value for "
+                              "every control or one per control (default: none)")
+                        ->type_name("U"));
+  options.push_back(add_reals(cmd, "--u-rate", u_rate, Number::real(kPositive),
+                              "actuator rate limit: |u_i - u_i-1| is clamped to <= this from the "
+                              "second step on, one value for every control or one per control "
+                              "(default: none)")
+                        ->type_name("R"));
+}
+
+ActuatorLimits ActuatorFlags::resolve(int control_dim) const {
+  ActuatorLimits limits{u_min, u_max, u_rate};
+  limits.validate(control_dim, {"--u-min", "--u-max", "--u-rate"});
+  return limits;
+}
+
 TrainResult train_or_throw(const Plant& plant, const TrainOptions& options, std::ostream& log) {
   TrainResult result = train_model(plant, options);
   if (!result.ok()) {

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "flag_values.hpp"
+#include "ngrc/core/actuator_limits.hpp"
 #include "ngrc/core/error.hpp"
 #include "ngrc/core/features.hpp"
 #include "ngrc/core/model.hpp"
@@ -126,6 +127,21 @@ struct TrainFlags {
   void add(CLI::App& cmd, std::string noise_flag_name, const std::string& seed_help);
   [[nodiscard]] std::uint64_t seed() const { return given.seed; }
   [[nodiscard]] TrainOptions resolve(const Plant& plant, FeatureSpec features) const;
+};
+
+/// --u-min, --u-max, --u-rate: actuator limits (actuator_limits.hpp), each one
+/// value for every control or one value per control (finite numbers; the rate
+/// > 0). Not given: unbounded.
+struct ActuatorFlags {
+  std::vector<double> u_min;
+  std::vector<double> u_max;
+  std::vector<double> u_rate;
+  std::vector<CLI::Option*> options;
+
+  void add(CLI::App& cmd);
+  /// The limits, validated for `control_dim` controls; errors name the flag
+  /// and the value (e.g. "--u-max = -1 is below --u-min = 0").
+  [[nodiscard]] ActuatorLimits resolve(int control_dim) const;
 };
 
 /// Trains; prints a one-line report on `log` (with the one-step NRMSEs), and

@@ -3,6 +3,7 @@
 // ngrc/experiments/*.hpp.)
 #pragma once
 
+#include "ngrc/core/actuator_limits.hpp"
 #include "ngrc/core/closed_loop.hpp"
 #include "ngrc/core/closed_loop_io.hpp"
 #include "ngrc/core/controller.hpp"
@@ -17,6 +18,7 @@
 #include "ngrc/core/forecast.hpp"
 #include "ngrc/core/io.hpp"
 #include "ngrc/core/model.hpp"
+#include "ngrc/core/online_controller.hpp"
 #include "ngrc/core/orbits.hpp"
 #include "ngrc/core/output_folder.hpp"
 #include "ngrc/core/plant.hpp"

@@ -3,6 +3,9 @@
 #include <fmt/format.h>
 #include <algorithm>
 #include <cmath>
+#include <memory>
+#include <utility>
+#include <vector>
 
 #include "ngrc/core/error.hpp"
 
@@ -47,6 +50,7 @@ void ClosedLoopOptions::validate(const Plant& plant) const {
   if (!(divergence_bound > 0.0)) {
     throw InputError(fmt::format("divergence bound must be > 0, got {}", divergence_bound));
   }
+  limits.validate(plant.control_dim());
 }
 
 std::optional<int> ClosedLoopResult::first_below(double threshold) const {
@@ -72,29 +76,31 @@ std::optional<double> ClosedLoopResult::rmse(int begin, int end) const {
   return std::sqrt(sum / count);
 }
 
-ControlLoop::ControlLoop(const Plant& plant, const Model& model, const Controller& controller,
-                         const DesiredTrajectory& target, std::span<const double> x0,
-                         const ClosedLoopOptions& options)
-    : plant_(plant.clone()),
-      controller_(controller),
-      target_(target),
-      builder_(model.spec()),
-      history_(model.spec()),
-      sigma_(options.process_noise),
-      bound_(options.divergence_bound),
-      rng_(options.seed),
-      outputs_(model.spec().outputs) {
+namespace {
+
+// The checks of ControlLoop that come before its controller is built, so that
+// errors are reported in the order options, model, controller, target.
+std::unique_ptr<Plant> checked_clone(const Plant& plant, const Model& model,
+                                     const Controller& controller,
+                                     const ClosedLoopOptions& options) {
   options.validate(plant);
   model.check_compatible(plant);
   if (!(controller.model().spec() == model.spec())) {
     throw InputError("the controller was built for a model with other features");
   }
-  const FeatureSpec& spec = model.spec();
-  if (target.output_dim() != spec.output_dim()) {
-    throw InputError(
-        fmt::format("the target has {} component(s) per point, the model has {} output(s)",
-                    target.output_dim(), spec.output_dim()));
-  }
+  return plant.clone();
+}
+
+}  // namespace
+
+ControlLoop::ControlLoop(const Plant& plant, const Model& model, const Controller& controller,
+                         const DesiredTrajectory& target, std::span<const double> x0,
+                         const ClosedLoopOptions& options)
+    : plant_(checked_clone(plant, model, controller, options)),
+      controller_(controller, target, options.limits),
+      sigma_(options.process_noise),
+      bound_(options.divergence_bound),
+      rng_(options.seed) {
   if (static_cast<int>(x0.size()) != plant.state_dim()) {
     throw InputError(
         fmt::format("the start state has {} value(s), plant '{}' has state dimension {}", x0.size(),
@@ -102,32 +108,25 @@ ControlLoop::ControlLoop(const Plant& plant, const Model& model, const Controlle
   }
   x_.assign(x0.begin(), x0.end());
   next_.resize(x_.size());
-  u_.assign(static_cast<std::size_t>(plant.control_dim()), 0.0);
-  y_.resize(outputs_.size());
-  lin_.resize(static_cast<std::size_t>(spec.linear_dim()));
-  o_x_.resize(static_cast<std::size_t>(spec.state_feature_dim()));
-  history_.fill(x_);
   if (options.history == HistoryInit::warmup) {
-    for (int j = 0; j < spec.history_length() - 1; ++j) {
-      advance(plant, x_, u_, sigma_, rng_, next_);
+    // (k-1)s uncontrolled steps; the controller sees every state but the
+    // last, which its first step() pushes as X_0.
+    const std::vector<double> zero(static_cast<std::size_t>(plant.control_dim()), 0.0);
+    for (int j = 0; j < model.spec().history_length() - 1; ++j) {
+      controller_.observe(x_);
+      advance(plant, x_, zero, sigma_, rng_, next_);
       x_.swap(next_);
-      history_.push(x_);
     }
   }
 }
 
 bool ControlLoop::step() noexcept {
   if (diverged_) return false;
-  history_.linear(lin_);
-  builder_.state_features(lin_, o_x_);
-  for (std::size_t q = 0; q < outputs_.size(); ++q)
-    y_[q] = x_[static_cast<std::size_t>(outputs_[q])];
-  const int next_row = target_row_ + 1 == target_.period() ? 0 : target_row_ + 1;
-  controller_.compute(o_x_, y_, target_.row(target_row_), target_.row(next_row), u_);
+  const std::span<const double> u = controller_.step(x_);
   if (sigma_.empty()) {
-    plant_->step(x_, u_, next_);
+    plant_->step(x_, u, next_);
   } else {
-    advance(*plant_, x_, u_, sigma_, rng_, next_);
+    advance(*plant_, x_, u, sigma_, rng_, next_);
   }
   for (double v : next_) {
     if (!std::isfinite(v) || std::abs(v) > bound_) {
@@ -136,31 +135,20 @@ bool ControlLoop::step() noexcept {
     }
   }
   x_.swap(next_);
-  history_.push(x_);
   ++i_;
-  target_row_ = next_row;
   return true;
 }
 
 ControlLoop::ControlLoop(const ControlLoop& other)
     : plant_(other.plant_->clone()),
       controller_(other.controller_),
-      target_(other.target_),
-      builder_(other.builder_),
-      history_(other.history_),
       sigma_(other.sigma_),
       bound_(other.bound_),
       rng_(other.rng_),
       i_(other.i_),
-      target_row_(other.target_row_),
       diverged_(other.diverged_),
       x_(other.x_),
-      next_(other.next_),
-      u_(other.u_),
-      y_(other.y_),
-      lin_(other.lin_),
-      o_x_(other.o_x_),
-      outputs_(other.outputs_) {}
+      next_(other.next_) {}
 
 ControlLoop& ControlLoop::operator=(const ControlLoop& other) {
   if (this != &other) {
@@ -195,6 +183,7 @@ ClosedLoopResult run_closed_loop(const Plant& plant, const Model& model,
     }
     const auto u = loop.last_control();
     for (int k = 0; k < du; ++k) controls(i, k) = u[static_cast<std::size_t>(k)];
+    if (loop.last_saturated()) ++result.saturated_steps;
     record_state(i + 1);
     last = i + 1;
   }

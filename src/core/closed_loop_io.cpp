@@ -58,9 +58,14 @@ std::vector<double> last_row(const Eigen::MatrixXd& m) {
 }
 }  // namespace
 
-nlohmann::json run_summary_json(const ClosedLoopResult& r, const ControlMetrics& m) {
+nlohmann::json run_summary_json(const ClosedLoopResult& r, const ControlMetrics& m,
+                                const ActuatorLimits& limits) {
   const auto settled = r.settled_at(m);
   const auto rmse = r.rmse(m);
+  const nlohmann::json limits_json = limits.active() ? nlohmann::json{{"u_min", limits.lower},
+                                                                      {"u_max", limits.upper},
+                                                                      {"u_rate", limits.rate}}
+                                                     : nlohmann::json(nullptr);
   return {
       {"status", enum_name(r.status)},
       {"diverged_at", r.diverged_at ? nlohmann::json(*r.diverged_at) : nlohmann::json(nullptr)},
@@ -69,6 +74,8 @@ nlohmann::json run_summary_json(const ClosedLoopResult& r, const ControlMetrics&
       {"rmse", rmse && std::isfinite(*rmse) ? nlohmann::json(*rmse) : nlohmann::json(nullptr)},
       {"final_state", last_row(r.states)},
       {"final_output", last_row(r.outputs)},
+      {"saturated_steps", r.saturated_steps},
+      {"actuator_limits", limits_json},
   };
 }
 

@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "cli.hpp"
+#include "cli/cli_runner.hpp"
 #include "ngrc/core/io.hpp"
 #include "ngrc/core/plant.hpp"
 #include "test_helpers.hpp"
@@ -29,30 +30,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct CliResult {
-  int code = -1;
-  std::string out;
-  std::string err;
-};
-
-CliResult run_cli(const std::vector<std::string>& args) {
-  std::vector<const char*> argv{"ngrc"};
-  for (const auto& a : args) argv.push_back(a.c_str());
-  std::ostringstream out;
-  std::ostringstream err;
-  CliResult r;
-  r.code = ngrc::cli::run(static_cast<int>(argv.size()), argv.data(), out, err);
-  r.out = out.str();
-  r.err = err.str();
-  return r;
-}
-
-std::string slurp(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using ngrc::test::CliResult;
+using ngrc::test::run_cli;
+using ngrc::test::slurp;
 
 void write_text(const fs::path& path, const std::string& text) {
   std::ofstream out(path, std::ios::binary);

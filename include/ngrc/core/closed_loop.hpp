@@ -2,9 +2,12 @@
 // with the model's features, toward a desired trajectory, with optional
 // process noise d_i (Eq. 5).
 //
-// At iteration i the loop measures X_i, builds O_X,i from the delay line,
-// computes u_i (Eq. 8) with Y_des,i and Y_des,i+1, and steps the plant:
-// X_{i+1} = F(X_i, u_i) + d_i.
+// At iteration i the loop measures X_i and hands it to an OnlineController
+// (online_controller.hpp), which pushes it into the delay line, builds O_X,i,
+// computes u_i (Eq. 8) with Y_des,i and Y_des,i+1 and clamps u_i into the
+// actuator limits (actuator_limits.hpp); then the loop steps the plant:
+// X_{i+1} = F(X_i, u_i) + d_i. The controller is the one a real-time loop
+// uses, so simulation and hardware share one code path.
 //
 // Delay history (k > 1 taps): before iteration 0 the plant's past is unknown.
 //  - HistoryInit::hold (default): the delay line is filled with X_0, as if
@@ -13,7 +16,8 @@
 //    from K e_0, while every later step is exact.
 //  - HistoryInit::warmup: the plant first runs (k-1)s uncontrolled steps
 //    (u = 0) from the given start to fill the line; iteration 0 is the state
-//    reached.
+//    reached. The controller observe()s the start and every warm-up state
+//    before it, and its first step() pushes the state reached.
 //
 // Divergence: a run whose state becomes non-finite or exceeds
 // `divergence_bound` in any component ends with status diverged, and the
@@ -31,12 +35,14 @@
 #include <utility>
 #include <vector>
 
+#include "ngrc/core/actuator_limits.hpp"
 #include "ngrc/core/controller.hpp"
 #include "ngrc/core/desired_trajectory.hpp"
 #include "ngrc/core/enum_names.hpp"
 #include "ngrc/core/features.hpp"
 #include "ngrc/core/fields.hpp"
 #include "ngrc/core/model.hpp"
+#include "ngrc/core/online_controller.hpp"
 #include "ngrc/core/plant.hpp"
 #include "ngrc/core/random.hpp"
 
@@ -115,7 +121,10 @@ struct ClosedLoopOptions {
   double divergence_bound = 1e3;      ///< |X_k| beyond this counts as diverged
   HistoryInit history = HistoryInit::hold;
   std::uint64_t seed = 1;  ///< seeds the process noise
-  /// Throws InputError naming the field; `plant` checks process_noise's size.
+  /// Actuator limits applied to every u_i (empty: none).
+  ActuatorLimits limits;
+  /// Throws InputError naming the field; `plant` checks process_noise's size
+  /// and the limits' (ActuatorLimits::validate with plant.control_dim()).
   void validate(const Plant& plant) const;
 };
 
@@ -127,6 +136,9 @@ struct ClosedLoopResult {
   Eigen::MatrixXd desired;             ///< Y_des,i for each recorded iteration
   Eigen::MatrixXd outputs;             ///< Y_i for each recorded iteration
   std::vector<double> relative_error;  ///< |Y_i - Y_des,i| / |Y_des,i| (absolute if Y_des,i = 0)
+  /// How many of the recorded u_i the actuator limits changed (0 without
+  /// limits).
+  long saturated_steps = 0;
 
   /// The first iteration i >= 1 whose relative error is below `threshold`.
   [[nodiscard]] std::optional<int> first_below(double threshold) const;
@@ -143,16 +155,19 @@ struct ClosedLoopResult {
   }
 };
 
-/// The closed loop as a stepper with preallocated workspace: step() does the
-/// features, F_hat, the control law and the plant step, without allocation.
+/// The closed loop as a stepper with preallocated workspace: step() runs the
+/// OnlineController on the state (features, F_hat, the control law, the
+/// limits) and steps the plant, without allocation.
 ///
-/// The loop owns what it uses: a clone of the plant, a copy of the controller
-/// (which holds its own copy of the model) and of the desired trajectory, so
-/// that temporaries passed to the constructor cannot dangle.
+/// The loop owns what it uses: a clone of the plant and an OnlineController
+/// holding copies of the controller (with its own copy of the model), of the
+/// desired trajectory and of the limits, so that temporaries passed to the
+/// constructor cannot dangle.
 class ControlLoop {
  public:
-  /// Throws InputError if the model does not fit the plant, the target's
-  /// dimension is not the model's output dimension, or x0 has the wrong size.
+  /// Throws InputError if the options are invalid (limits included), the
+  /// model does not fit the plant, the target's dimension is not the model's
+  /// output dimension, or x0 has the wrong size.
   /// `model` must be the controller's (it is checked against the plant).
   ControlLoop(const Plant& plant, const Model& model, const Controller& controller,
               const DesiredTrajectory& target, std::span<const double> x0,
@@ -168,23 +183,23 @@ class ControlLoop {
 
   [[nodiscard]] long iteration() const { return i_; }
   [[nodiscard]] std::span<const double> state() const { return x_; }
-  [[nodiscard]] std::span<const double> last_control() const { return u_; }
+  /// u_i of the last step (zeros before the first), saturated.
+  [[nodiscard]] std::span<const double> last_control() const { return controller_.last_control(); }
+  /// Whether the limits changed the last u.
+  [[nodiscard]] bool last_saturated() const { return controller_.last_saturated(); }
   [[nodiscard]] bool diverged() const { return diverged_; }
+  /// The controller in the loop (its counters: steps(), saturated_steps()).
+  [[nodiscard]] const OnlineController& controller() const { return controller_; }
 
  private:
   std::unique_ptr<Plant> plant_;
-  Controller controller_;
-  DesiredTrajectory target_;
-  FeatureBuilder builder_;
-  ObservationHistory history_;
+  OnlineController controller_;
   std::vector<double> sigma_;
   double bound_;
   Rng rng_;
   long i_ = 0;
-  int target_row_ = 0;  // i_ mod period, kept incrementally (no division per step)
   bool diverged_ = false;
-  std::vector<double> x_, next_, u_, y_, lin_, o_x_;
-  std::vector<int> outputs_;
+  std::vector<double> x_, next_;
 };
 
 /// Runs `options.steps` iterations from x0 and records everything.

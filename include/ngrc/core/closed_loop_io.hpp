@@ -10,7 +10,10 @@
 // Run summary JSON: status, diverged_at (or null), steps (iterations run),
 // settled_at and rmse (ControlMetrics; null if not reached or the run is too
 // short), final_state (the last recorded state, all components) and
-// final_output (Y at that iteration).
+// final_output (Y at that iteration), saturated_steps (how many recorded u_i
+// the actuator limits changed) and actuator_limits: {u_min, u_max, u_rate}
+// as given (an empty list: not given; an infinite value is written null), or
+// null for a run without limits.
 #pragma once
 
 #include <optional>
@@ -19,6 +22,7 @@
 
 #include <nlohmann/json_fwd.hpp>
 
+#include "ngrc/core/actuator_limits.hpp"
 #include "ngrc/core/closed_loop.hpp"
 #include "ngrc/core/csv.hpp"
 #include "ngrc/core/features.hpp"
@@ -35,7 +39,9 @@ namespace ngrc {
 /// shape does not match the writer's header.
 void write_trajectory_rows(CsvWriter& w, const ClosedLoopResult& r, std::optional<double> gain);
 
-/// The run's outcome under `m` (see above).
-[[nodiscard]] nlohmann::json run_summary_json(const ClosedLoopResult& r, const ControlMetrics& m);
+/// The run's outcome under `m` (see above); `limits` are the run's
+/// (ClosedLoopOptions::limits).
+[[nodiscard]] nlohmann::json run_summary_json(const ClosedLoopResult& r, const ControlMetrics& m,
+                                              const ActuatorLimits& limits = {});
 
 }  // namespace ngrc
