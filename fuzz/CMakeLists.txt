@@ -24,6 +24,7 @@ endforeach()
 # Each harness links the layer it fuzzes.
 target_link_libraries(fuzz_model PRIVATE ngrc::core)
 target_link_libraries(fuzz_csv PRIVATE ngrc::core)
+target_link_libraries(fuzz_trajectory PRIVATE ngrc::core)
 # The expression harness compares with muparser's own Parser::Eval.
 target_link_libraries(fuzz_expression PRIVATE ngrc::core muparser::muparser)
 target_link_libraries(fuzz_experiment_toml PRIVATE ngrc::experiments)

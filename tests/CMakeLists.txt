@@ -21,5 +21,7 @@ ngrc_add_tests(experiments ngrc::experiments)
 ngrc_add_tests(paper ngrc_paper)
 ngrc_add_tests(cli ngrc_cli)
 
+# data_cli_test runs the round trip once through the real binary too.
+add_dependencies(data_cli_test ngrc_app)
 # The expression test compares the evaluator with muparser's own Parser::Eval.
 target_link_libraries(expression_test PRIVATE muparser::muparser)

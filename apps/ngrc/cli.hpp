@@ -52,5 +52,6 @@ void add_control_command(CLI::App& app, Context& ctx);
 void add_reproduce_command(CLI::App& app, Context& ctx);
 void add_run_command(CLI::App& app, Context& ctx);
 void add_forecast_command(CLI::App& app, Context& ctx);
+void add_simulate_command(CLI::App& app, Context& ctx);
 
 }  // namespace ngrc::cli

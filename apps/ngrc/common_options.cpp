@@ -333,6 +333,10 @@ FeatureSpec FeatureFlags::resolve(const Plant& plant) const {
   FeatureSpec spec = default_feature_spec(plant);
   if (!observe.empty()) spec.observed = parse_components(observe, plant, "--observe");
   if (!outputs.empty()) spec.outputs = parse_components(outputs, plant, "--outputs");
+  return apply(std::move(spec));
+}
+
+FeatureSpec FeatureFlags::apply(FeatureSpec spec) const {
   spec.taps = given.taps;
   spec.skip = given.skip;
   spec.orders = given.orders;

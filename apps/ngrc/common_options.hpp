@@ -108,6 +108,10 @@ struct FeatureFlags {
   void add(CLI::App& cmd);
   /// default_feature_spec(plant) with the flags applied; throws InputError.
   [[nodiscard]] FeatureSpec resolve(const Plant& plant) const;
+  /// `spec` with the flags other than --observe and --outputs applied (taps,
+  /// skip, orders, constant, terms, increment), checked; throws InputError.
+  /// For data columns (train --data), where `spec` comes from ColumnMapping.
+  [[nodiscard]] FeatureSpec apply(FeatureSpec spec) const;
 };
 
 /// --points, --test-points, --seed, the training-noise flag, --sigma-u,

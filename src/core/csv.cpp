@@ -66,8 +66,17 @@ CsvTable parse_csv(std::string_view text, std::string_view source) {
       try {
         values.push_back(parse_finite_double(cell, "value"));
       } catch (const InputError&) {
-        throw InputError(fmt::format("{}:{}:{}: '{}' is not a finite number", source, line_no,
-                                     c + 1, abbreviate(cell)));
+        // Named by its column where the table has a header.
+        std::string where;
+        if (cell.empty()) {
+          where = table.header.empty()
+                      ? " (empty cell)"
+                      : fmt::format(" (empty cell in column '{}')", abbreviate(table.header[c]));
+        } else if (!table.header.empty()) {
+          where = fmt::format(" (column '{}')", abbreviate(table.header[c]));
+        }
+        throw InputError(fmt::format("{}:{}:{}: '{}' is not a finite number{}", source, line_no,
+                                     c + 1, abbreviate(cell), where));
       }
     }
     table.lines.push_back(line_no);

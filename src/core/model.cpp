@@ -15,6 +15,8 @@ namespace {
 // Version 2 added features.state_names, features.terms, features.increment
 // and training.plant_equations / plant_continuous_time; version 1 files are
 // read with their defaults (no terms, the direct form).
+// training.data (recorded data, train_from_segments) is an optional key of
+// version 2: a file without it is what version 2 always was.
 constexpr int kModelVersion = 2;
 constexpr const char* kModelFormat = "ngrc-model";
 }  // namespace
@@ -162,6 +164,14 @@ nlohmann::json Model::to_json() const {
        {std::pair{"train_nrmse", &info_.train_nrmse}, std::pair{"test_nrmse", &info_.test_nrmse}}) {
     if (*value) training[key] = std::isfinite(**value) ? nlohmann::json(**value) : nullptr;
   }
+  if (info_.data) {
+    const DataSource& d = *info_.data;
+    training["data"] = {{"files", d.files},
+                        {"controls", d.controls},
+                        {"observe", d.observe},
+                        {"outputs", d.outputs},
+                        {"segments", d.segments}};
+  }
   nlohmann::json features;
   ngrc::to_json(features, spec_);
   return {{"format", kModelFormat},  {"version", kModelVersion}, {"features", features},
@@ -216,12 +226,12 @@ Model Model::from_json(const nlohmann::json& j, const std::string& where) {
   if (j.contains("training")) {
     const auto& t = j["training"];
     if (!t.is_object()) fail("key 'training' must be an object, got " + brief(t));
-    check_keys(
-        t,
-        {"plant", "plant_parameters", "plant_equations", "plant_continuous_time", "seed",
-         "train_points", "test_points", "sigma_u", "noise_sigma", "alpha", "alpha_mode", "rank",
-         "condition_number", "train_rmse", "test_rmse", "restarts", "train_nrmse", "test_nrmse"},
-        where, "training");
+    check_keys(t,
+               {"plant", "plant_parameters", "plant_equations", "plant_continuous_time", "seed",
+                "train_points", "test_points", "sigma_u", "noise_sigma", "alpha", "alpha_mode",
+                "rank", "condition_number", "train_rmse", "test_rmse", "restarts", "train_nrmse",
+                "test_nrmse", "data"},
+               where, "training");
     constexpr long long kIntMax = std::numeric_limits<int>::max();
     auto has = [&](const char* key) { return t.contains(key); };
     auto name = [](const char* key) { return std::string("training.") + key; };
@@ -278,6 +288,24 @@ Model Model::from_json(const nlohmann::json& j, const std::string& where) {
         *field = t[key].is_null() ? std::numeric_limits<double>::infinity()
                                   : get_double(t[key], where, name(key));
       }
+    }
+    if (has("data")) {
+      const auto& d = t["data"];
+      if (!d.is_object()) fail("key 'training.data' must be an object, got " + brief(d));
+      check_keys(d, {"files", "controls", "observe", "outputs", "segments"}, where,
+                 "training.data");
+      for (const char* key : {"files", "controls", "observe", "outputs", "segments"}) {
+        if (!d.contains(key)) fail(std::string("missing key 'training.data.") + key + "'");
+      }
+      DataSource source;
+      const auto dname = [](const char* key) { return std::string("training.data.") + key; };
+      source.files = get_string_list(d["files"], where, dname("files"));
+      source.controls = get_string_list(d["controls"], where, dname("controls"));
+      source.observe = get_string_list(d["observe"], where, dname("observe"));
+      source.outputs = get_string_list(d["outputs"], where, dname("outputs"));
+      source.segments =
+          static_cast<int>(get_integer(d["segments"], 0, kIntMax, where, dname("segments")));
+      info.data = std::move(source);
     }
   }
   try {

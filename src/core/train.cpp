@@ -65,22 +65,100 @@ void TrainOptions::validate(const Plant& plant) const {
   }
 }
 
-double nrmse_warning_bound(const TrainOptions& options, const Eigen::MatrixXd& targets) {
+namespace {
+
+// The bound of the top of train.hpp, for simulated and recorded data alike
+// (`sigma` empty: no known noise).
+double warning_bound(const FeatureSpec& features, const std::vector<double>& sigma,
+                     int train_points, double nrmse_warning, const Eigen::MatrixXd& targets) {
   double noise = 0.0;
-  const auto& sigma = options.data.noise_sigma;
   if (!sigma.empty() && targets.size() > 0) {
     const Eigen::VectorXd mean = targets.rowwise().mean();
     const double spread = (targets.colwise() - mean).squaredNorm();
     double noise2 = 0.0;
-    for (std::size_t q = 0; q < options.features.outputs.size(); ++q) {
-      const auto k = static_cast<std::size_t>(options.features.outputs[q]);
+    for (std::size_t q = 0; q < features.outputs.size(); ++q) {
+      const auto k = static_cast<std::size_t>(features.outputs[q]);
       if (k < sigma.size()) noise2 += static_cast<double>(targets.cols()) * sigma[k] * sigma[k];
     }
     noise = spread > 0.0 ? std::sqrt(noise2 / spread) : 0.0;
   }
-  const double n = options.features.total_dim();
-  const double growth = std::sqrt(1.0 + n / std::max(1, options.data.train_points));
-  return std::max(options.nrmse_warning, 3.0 * growth * noise);
+  const double n = features.total_dim();
+  const double growth = std::sqrt(1.0 + n / std::max(1, train_points));
+  return std::max(nrmse_warning, 3.0 * growth * noise);
+}
+
+// How the samples in result.data.train/test are fitted and scored.
+struct FitSettings {
+  const FeatureSpec& features;
+  double alpha;
+  bool auto_alpha;
+  const AlphaSearchOptions& alpha_search;
+  const std::vector<double>& noise_sigma;  // for the warning bound
+  int train_points;                        // M_train of the bound
+  double nrmse_warning;
+};
+
+// The part of training shared by simulated and recorded data: the ridge fit
+// (fixed alpha or selected on the test samples), the failure statuses, the
+// RMSE and NRMSEs and the quality warning. Returns false (status set) when the
+// fit failed.
+bool fit_and_score(const FitSettings& settings, TrainResult& result) {
+  const Dataset& train = result.data.train;
+  const Dataset& test = result.data.test;
+  if (settings.auto_alpha) {
+    AlphaSearchResult search = select_alpha(train.features, train.targets, test.features,
+                                            test.targets, settings.alpha_search);
+    result.fit = std::move(search.fit);
+  } else {
+    result.fit = fit_ridge(train.features, train.targets, settings.alpha);
+  }
+  switch (result.fit.status) {
+    case FitStatus::ok: break;
+    case FitStatus::rank_deficient: {
+      result.status = TrainStatus::rank_deficient;
+      const auto names = settings.features.feature_names();
+      for (const auto& rel : result.fit.relations) result.collinear.push_back(rel.describe(names));
+      return false;
+    }
+    case FitStatus::non_finite:
+    case FitStatus::no_data: result.status = TrainStatus::non_finite; return false;
+  }
+  if (test.size() > 0)
+    result.test_rmse = prediction_rmse(result.fit.weights, test.features, test.targets);
+  result.train_nrmse = prediction_nrmse(result.fit.weights, train.features, train.targets);
+  if (test.size() > 0)
+    result.test_nrmse = prediction_nrmse(result.fit.weights, test.features, test.targets);
+  const bool held_out = result.test_nrmse.has_value();
+  const double score = held_out ? result.test_nrmse->pooled : result.train_nrmse->pooled;
+  const double bound =
+      warning_bound(settings.features, settings.noise_sigma, settings.train_points,
+                    settings.nrmse_warning, held_out ? test.targets : train.targets);
+  if (!(score <= bound)) {
+    result.warning = fmt::format(
+        "the {} one-step NRMSE is {:.3g}, above {:.3g}: the features do not represent the "
+        "system (a term of the map is missing from the features?)",
+        held_out ? "held-out" : "training", score, bound);
+  }
+  return true;
+}
+
+// The fit's part of the training info.
+void record_fit(const TrainResult& result, bool auto_alpha, TrainingInfo& info) {
+  info.alpha = result.fit.alpha;
+  info.alpha_mode = auto_alpha ? "auto" : "fixed";
+  info.rank = result.fit.rank;
+  info.condition_number = result.fit.condition_number;
+  info.train_rmse = result.fit.train_rmse;
+  info.test_rmse = result.test_rmse;
+  info.train_nrmse = result.train_nrmse->pooled;
+  if (result.test_nrmse) info.test_nrmse = result.test_nrmse->pooled;
+}
+
+}  // namespace
+
+double nrmse_warning_bound(const TrainOptions& options, const Eigen::MatrixXd& targets) {
+  return warning_bound(options.features, options.data.noise_sigma, options.data.train_points,
+                       options.nrmse_warning, targets);
 }
 
 FeatureSpec default_feature_spec(const Plant& plant) {
@@ -106,42 +184,18 @@ TrainResult train_model(const Plant& plant, const TrainOptions& options) {
     result.status = TrainStatus::escaped;
     return result;
   }
-  const Dataset& train = result.data.train;
-  const Dataset& test = result.data.test;
-  if (options.auto_alpha) {
-    AlphaSearchResult search = select_alpha(train.features, train.targets, test.features,
-                                            test.targets, options.alpha_search);
-    result.fit = std::move(search.fit);
-  } else {
-    result.fit = fit_ridge(train.features, train.targets, options.alpha);
-  }
-  switch (result.fit.status) {
-    case FitStatus::ok: break;
-    case FitStatus::rank_deficient: {
-      result.status = TrainStatus::rank_deficient;
-      const auto names = options.features.feature_names(plant.state_names());
-      for (const auto& rel : result.fit.relations) result.collinear.push_back(rel.describe(names));
-      return result;
-    }
-    case FitStatus::non_finite:
-    case FitStatus::no_data: result.status = TrainStatus::non_finite; return result;
-  }
-  if (test.size() > 0)
-    result.test_rmse = prediction_rmse(result.fit.weights, test.features, test.targets);
-  result.train_nrmse = prediction_nrmse(result.fit.weights, train.features, train.targets);
-  if (test.size() > 0)
-    result.test_nrmse = prediction_nrmse(result.fit.weights, test.features, test.targets);
-  {
-    const bool held_out = result.test_nrmse.has_value();
-    const double score = held_out ? result.test_nrmse->pooled : result.train_nrmse->pooled;
-    const double bound = nrmse_warning_bound(options, held_out ? test.targets : train.targets);
-    if (!(score <= bound)) {
-      result.warning = fmt::format(
-          "the {} one-step NRMSE is {:.3g}, above {:.3g}: the features do not represent the "
-          "system (a term of the map is missing from the features?)",
-          held_out ? "held-out" : "training", score, bound);
-    }
-  }
+  // The spec's names are the plant's (FeatureFlags and default_feature_spec
+  // set them); a spec without them names the components as the plant does.
+  FeatureSpec named = options.features;
+  named.state_names = plant.state_names();
+  const FitSettings settings{named,
+                             options.alpha,
+                             options.auto_alpha,
+                             options.alpha_search,
+                             options.data.noise_sigma,
+                             options.data.train_points,
+                             options.nrmse_warning};
+  if (!fit_and_score(settings, result)) return result;
 
   TrainingInfo info;
   info.plant = plant.spec();
@@ -150,17 +204,119 @@ TrainResult train_model(const Plant& plant, const TrainOptions& options) {
   info.test_points = options.data.test_points;
   info.sigma_u = options.data.sigma_u;
   info.noise_sigma = options.data.noise_sigma;
-  info.alpha = result.fit.alpha;
-  info.alpha_mode = options.auto_alpha ? "auto" : "fixed";
-  info.rank = result.fit.rank;
-  info.condition_number = result.fit.condition_number;
-  info.train_rmse = result.fit.train_rmse;
-  info.test_rmse = result.test_rmse;
   info.restarts = result.data.restarts;
-  info.train_nrmse = result.train_nrmse->pooled;
-  if (result.test_nrmse) info.test_nrmse = result.test_nrmse->pooled;
+  record_fit(result, options.auto_alpha, info);
   result.model.emplace(options.features, result.fit.weights,
                        options.features.feature_names(plant.state_names()), std::move(info));
+  return result;
+}
+
+// ---- Training from recorded data ----------------------------------------------
+
+void DataTrainOptions::validate() const {
+  features.validate();
+  if (train_points < 0 || train_points > kMaxTrainPoints) {
+    throw InputError(fmt::format("training: points (M_train) must be in 0..{} (0: all), got {}",
+                                 kMaxTrainPoints, train_points));
+  }
+  if (test_points < 0 || test_points > kMaxTestPoints) {
+    throw InputError(fmt::format("training: test_points (M_test) must be in 0..{}, got {}",
+                                 kMaxTestPoints, test_points));
+  }
+  if (auto_alpha) {
+    alpha_search.validate();
+    if (test_points < 1) {
+      throw InputError("alpha auto needs test points (M_test >= 1) to select alpha on");
+    }
+  } else if (!std::isfinite(alpha) || alpha < 0.0) {
+    throw InputError(fmt::format("alpha must be finite and >= 0, got {}", alpha));
+  }
+  if (!std::isfinite(nrmse_warning) || !(nrmse_warning > 0.0)) {
+    throw InputError(fmt::format("nrmse_warning must be finite and > 0, got {}", nrmse_warning));
+  }
+}
+
+TrainResult train_from_segments(std::vector<TrainingSegment> segments,
+                                const DataTrainOptions& options) {
+  options.validate();
+  const FeatureSpec& spec = options.features;
+  const std::string files = options.source.files.empty()
+                                ? std::string("data")
+                                : fmt::format("{}", fmt::join(options.source.files, ", "));
+  TrainResult result;
+  result.data.warmup = spec.history_length() - 1;
+  result.data.complete = true;
+  // The counts, before any feature is built: rows and samples per segment
+  // (N rows give N - 1 transitions, of which the first (k-1)s only fill the
+  // delay line).
+  Eigen::Index rows = 0;
+  Eigen::Index samples = 0;
+  for (const auto& s : segments) {
+    if (s.states.cols() != spec.state_dim || s.controls.cols() != spec.control_dim ||
+        s.states.rows() != s.controls.rows() + 1) {
+      throw InputError(fmt::format(
+          "{}: a segment has states {} x {} and controls {} x {}; the features need N+1 x {} and "
+          "N x {}",
+          files, s.states.rows(), s.states.cols(), s.controls.rows(), s.controls.cols(),
+          spec.state_dim, spec.control_dim));
+    }
+    rows += s.states.rows();
+    samples += std::max<Eigen::Index>(0, s.controls.rows() - result.data.warmup);
+  }
+  const auto counts = fmt::format(
+      "{} row(s) in {} segment(s) give {} sample(s) (a segment of R rows gives R - {}: its first "
+      "{} row(s) fill the delay line of {} tap(s), skip {}, and its last has no next state)",
+      rows, segments.size(), samples, spec.history_length(), result.data.warmup, spec.taps,
+      spec.skip);
+  if (samples == 0) throw InputError(fmt::format("{}: too few rows: {}", files, counts));
+  const Eigen::Index test_points = options.test_points;
+  const Eigen::Index train_points =
+      options.train_points > 0 ? options.train_points : samples - test_points;
+  if (train_points < 1 || train_points + test_points > samples) {
+    throw InputError(
+        fmt::format("{}: too few rows: {}; M_train = {} and M_test = {} need {}", files, counts,
+                    options.train_points > 0 ? fmt::format("{}", train_points)
+                                             : std::string("all not held out"),
+                    test_points, std::max<Eigen::Index>(train_points, 1) + test_points));
+  }
+  if (!options.auto_alpha && options.alpha == 0.0 && train_points < spec.total_dim()) {
+    throw InputError(fmt::format(
+        "{}: too few rows: {}; M_train = {} training samples for {} features, and a fit with "
+        "alpha 0 needs at least {} (record more rows, use fewer features, or alpha > 0)",
+        files, counts, train_points, spec.total_dim(), spec.total_dim()));
+  }
+  const long long width =
+      static_cast<long long>(spec.total_dim()) + spec.state_dim + spec.control_dim;
+  if (static_cast<long long>(samples) * width > kMaxTrainingValues) {
+    throw InputError(fmt::format(
+        "{}: {} samples with {} values per sample need {} values, more than the {} one dataset "
+        "may hold",
+        files, samples, width, static_cast<long long>(samples) * width, kMaxTrainingValues));
+  }
+  result.data.segments = std::move(segments);
+  const Dataset all = dataset_from_segments(spec, result.data.segments);
+  result.data.train.features = all.features.leftCols(train_points);
+  result.data.train.targets = all.targets.leftCols(train_points);
+  result.data.test.features = all.features.middleCols(train_points, test_points);
+  result.data.test.targets = all.targets.middleCols(train_points, test_points);
+
+  static const std::vector<double> no_noise;
+  const FitSettings settings{spec,
+                             options.alpha,
+                             options.auto_alpha,
+                             options.alpha_search,
+                             no_noise,
+                             static_cast<int>(train_points),
+                             options.nrmse_warning};
+  if (!fit_and_score(settings, result)) return result;
+
+  TrainingInfo info;
+  info.train_points = static_cast<int>(train_points);
+  info.test_points = static_cast<int>(test_points);
+  info.data = options.source;
+  info.data->segments = static_cast<int>(result.data.segments.size());
+  record_fit(result, options.auto_alpha, info);
+  result.model.emplace(spec, result.fit.weights, spec.feature_names(), std::move(info));
   return result;
 }
 

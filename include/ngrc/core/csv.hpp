@@ -28,6 +28,8 @@ struct CsvTable {
 
 /// Parses `text`. Throws InputError, prefixed with `source` (a file name):
 ///  "SOURCE:LINE:COLUMN: 'text' is not a finite number" for a bad data cell,
+///  followed by " (column 'NAME')" when there is a header, and by
+///  " (empty cell)" / " (empty cell in column 'NAME')" for an empty one,
 ///  "SOURCE:LINE: expected N cell(s) (as in line L), found M" for a ragged row,
 ///  "SOURCE: no data rows" when nothing but a header (or nothing) is there.
 [[nodiscard]] CsvTable parse_csv(std::string_view text, std::string_view source);

@@ -15,7 +15,9 @@
 // Models are saved as versioned JSON ("format": "ngrc-model", "version": 2)
 // holding the plant, the spec (with its user terms as text, the state names
 // and the form), the feature names, W and the training metadata. Version 1
-// files (no terms, state names or form) still load.
+// files (no terms, state names or form) still load. A model trained from
+// recorded data (train_from_segments) has the optional training.data object
+// (DataSource: files, column mapping, segments) and no training.plant.
 #pragma once
 
 #include <Eigen/Core>
@@ -33,6 +35,18 @@
 #include "ngrc/core/random.hpp"
 
 namespace ngrc {
+
+/// The recorded data a model was trained on (train_from_segments): the files
+/// and the column mapping (trajectory.hpp, ColumnMapping). Stored as the
+/// optional "data" object of the model file's "training" block.
+struct DataSource {
+  std::vector<std::string> files;
+  std::vector<std::string> controls;
+  std::vector<std::string> observe;
+  std::vector<std::string> outputs;
+  int segments = 0;  ///< segments over all files
+  bool operator==(const DataSource&) const = default;
+};
 
 /// How a model was trained; stored with it and echoed in summaries.
 struct TrainingInfo {
@@ -55,6 +69,8 @@ struct TrainingInfo {
   /// absent in files written before they were recorded.
   std::optional<double> train_nrmse;
   std::optional<double> test_nrmse;
+  /// Trained from recorded data (then `plant` is empty): where they came from.
+  std::optional<DataSource> data;
 };
 
 class Model {

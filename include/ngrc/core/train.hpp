@@ -99,4 +99,39 @@ struct TrainResult {
 
 [[nodiscard]] TrainResult train_model(const Plant& plant, const TrainOptions& options);
 
+// ---- Training from measured data (trajectory.hpp) ---------------------------
+//
+// The same fit as train_model, on recorded segments instead of simulated
+// ones: the samples of all segments, in order (dataset_from_segments: taps
+// never cross a segment boundary), are split into the first M_train
+// (training) and the next M_test (held-out) ones; alpha is fixed or selected
+// on the held-out samples; the NRMSEs and the quality warning are those of
+// train_model (the noise term of the bound is 0: the data's noise is unknown).
+
+struct DataTrainOptions {
+  /// The features: state_dim, control_dim, state_names, observed and outputs
+  /// as ColumnMapping::apply gives them.
+  FeatureSpec features;
+  int train_points = 0;  ///< M_train; 0: every sample that is not held out
+  int test_points = 0;   ///< M_test
+  double alpha = 0.0;    ///< ridge parameter when !auto_alpha
+  bool auto_alpha = false;
+  AlphaSearchOptions alpha_search;
+  double nrmse_warning = 1e-2;
+  /// Where the segments came from: recorded in the model (TrainingInfo::data)
+  /// and named in errors.
+  DataSource source;
+  /// Throws InputError naming the field.
+  void validate() const;
+};
+
+/// Trains on recorded segments. Throws InputError, naming the files and the
+/// counts, when the segments give no sample, fewer than M_train + M_test, or
+/// (alpha 0, not auto) fewer training samples than features; a fit that
+/// fails numerically is a status, as for train_model. TrainResult::data holds
+/// the segments and the split; the model's info records `source`, and no
+/// plant.
+[[nodiscard]] TrainResult train_from_segments(std::vector<TrainingSegment> segments,
+                                              const DataTrainOptions& options);
+
 }  // namespace ngrc
