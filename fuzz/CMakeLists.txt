@@ -34,6 +34,10 @@ target_link_libraries(fuzz_experiment_set PRIVATE ngrc::experiments)
 target_sources(fuzz_cli_values PRIVATE ${PROJECT_SOURCE_DIR}/apps/ngrc/flag_values.cpp)
 target_include_directories(fuzz_cli_values PRIVATE ${PROJECT_SOURCE_DIR}/apps/ngrc)
 target_link_libraries(fuzz_cli_values PRIVATE ngrc::experiments CLI11::CLI11 fmt::fmt)
+# The serve line protocol is compiled in from apps/ngrc (transport-free; no CLI11).
+target_sources(fuzz_serve_line PRIVATE ${PROJECT_SOURCE_DIR}/apps/ngrc/serve.cpp)
+target_include_directories(fuzz_serve_line PRIVATE ${PROJECT_SOURCE_DIR}/apps/ngrc)
+target_link_libraries(fuzz_serve_line PRIVATE ngrc::core fmt::fmt)
 
 # `cmake --build --preset fuzz` builds this target: every harness, and only
 # the libraries they need.

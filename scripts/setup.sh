@@ -9,6 +9,7 @@ packages=(
   googletest libgtest-dev libbenchmark-dev librapidcheck-dev
   libmuparser-dev  # plants and feature terms from equations
   gnuplot-nox
+  python3  # examples/serve/henon_plant.py (a plant driven by ngrc serve over a pipe)
   clang-format clang-tidy
   clang libclang-rt-14-dev  # the libFuzzer harnesses (fuzz/, cmake --preset fuzz)
 )

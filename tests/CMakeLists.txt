@@ -21,6 +21,8 @@ ngrc_add_tests(experiments ngrc::experiments)
 ngrc_add_tests(paper ngrc_paper)
 ngrc_add_tests(cli ngrc_cli)
 
+# serve_test spawns the real binary (${NGRC_BINARY_DIR}/bin/ngrc).
+add_dependencies(serve_test ngrc_app)
 # data_cli_test runs the round trip once through the real binary too.
 add_dependencies(data_cli_test ngrc_app)
 # The expression test compares the evaluator with muparser's own Parser::Eval.

@@ -38,10 +38,9 @@ double number(std::string_view text, std::string_view name) {
   return parse_finite_double(trim(text), name);
 }
 
-}  // namespace
-
-DesiredTrajectory parse_target(std::string_view text, const Plant& plant, const FeatureSpec& spec,
-                               std::string_view what) {
+// `plant` may be null for a target that needs none (seq:, file:).
+DesiredTrajectory parse_target_for(std::string_view text, const Plant* plant,
+                                   const FeatureSpec& spec, std::string_view what) {
   return with_source(what, text, [&] {
     const std::size_t colon = text.find(':');
     if (colon == std::string_view::npos) {
@@ -50,9 +49,12 @@ DesiredTrajectory parse_target(std::string_view text, const Plant& plant, const 
     const std::string_view kind = text.substr(0, colon);
     const std::string_view arg = text.substr(colon + 1);
     const int d_out = spec.output_dim();
+    if (plant == nullptr && (kind == "fixed" || kind == "orbit")) {
+      throw InputError(fmt::format("a {}: target needs the plant, and none is known", kind));
+    }
     if (kind == "fixed") {
       const int n = bounded_int(arg, "the fixed point number", 1, INT_MAX);
-      const DesiredTrajectory t = DesiredTrajectory::fixed_point(plant, spec, n);
+      const DesiredTrajectory t = DesiredTrajectory::fixed_point(*plant, spec, n);
       return DesiredTrajectory(t.points(), std::string(text));
     }
     if (kind == "orbit") {
@@ -61,7 +63,8 @@ DesiredTrajectory parse_target(std::string_view text, const Plant& plant, const 
       const int start = at == std::string_view::npos
                             ? 1
                             : bounded_int(arg.substr(at + 1), "start point", 1, period);
-      const DesiredTrajectory t = DesiredTrajectory::periodic_orbit(plant, spec, period, start - 1);
+      const DesiredTrajectory t =
+          DesiredTrajectory::periodic_orbit(*plant, spec, period, start - 1);
       return DesiredTrajectory(t.points(), std::string(text));
     }
     if (kind == "seq") {
@@ -88,6 +91,18 @@ DesiredTrajectory parse_target(std::string_view text, const Plant& plant, const 
     throw InputError(fmt::format("unknown target kind '{}' (expected fixed, orbit, seq or file)",
                                  abbreviate(kind)));
   });
+}
+
+}  // namespace
+
+DesiredTrajectory parse_target(std::string_view text, const Plant& plant, const FeatureSpec& spec,
+                               std::string_view what) {
+  return parse_target_for(text, &plant, spec, what);
+}
+
+DesiredTrajectory parse_target(std::string_view text, const FeatureSpec& spec,
+                               std::string_view what) {
+  return parse_target_for(text, nullptr, spec, what);
 }
 
 Eigen::VectorXd parse_state(std::string_view text, const Plant& plant, std::string_view what) {

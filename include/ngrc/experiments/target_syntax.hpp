@@ -30,6 +30,11 @@ namespace ngrc {
 [[nodiscard]] DesiredTrajectory parse_target(std::string_view text, const Plant& plant,
                                              const FeatureSpec& spec, std::string_view what);
 
+/// A target that needs no plant: seq:... or file:PATH (fixed:N and orbit:P
+/// are refused, since they are found on the plant).
+[[nodiscard]] DesiredTrajectory parse_target(std::string_view text, const FeatureSpec& spec,
+                                             std::string_view what);
+
 /// A start state of `plant`.
 [[nodiscard]] Eigen::VectorXd parse_state(std::string_view text, const Plant& plant,
                                           std::string_view what);
