@@ -103,6 +103,7 @@ int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err)
   add_forecast_command(app, ctx);
   add_simulate_command(app, ctx);
   add_serve_command(app, ctx);
+  add_export_command(app, ctx);
   // CLI11 would call an unknown first word "A subcommand is required".
   if (argc > 1 && argv[1][0] != '-') {
     std::string known;

@@ -54,5 +54,6 @@ void add_run_command(CLI::App& app, Context& ctx);
 void add_forecast_command(CLI::App& app, Context& ctx);
 void add_simulate_command(CLI::App& app, Context& ctx);
 void add_serve_command(CLI::App& app, Context& ctx);
+void add_export_command(CLI::App& app, Context& ctx);
 
 }  // namespace ngrc::cli

@@ -26,10 +26,13 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
+#include <map>
 #include <mutex>
 #include <regex>
 #include <set>
 
+#include "ngrc/core/c_export.hpp"
 #include "ngrc/core/error.hpp"
 
 namespace ngrc {
@@ -548,6 +551,282 @@ double Expression::operator()(const double* slots) const noexcept {
 
 bool Expression::uses(int slot) const {
   return slot >= 0 && static_cast<std::size_t>(slot) < uses_.size() && uses_[slot];
+}
+
+}  // namespace ngrc
+
+// ---- C export (Expression::to_c) -------------------------------------------
+//
+// Each instruction becomes one C statement on the temporaries t0, t1, ...
+// (t<d> is stack level d), so the C code performs the evaluator's operations
+// in the evaluator's order. muparser's builtins are identified by their
+// function pointers (read from probe programs, as for the unary minus) and
+// written out as muparser's MathImpl defines them (muParserTemplateMagic.h),
+// so that e.g. abs(-0) stays -0 and min/max treat NaN as std::min/std::max do.
+namespace ngrc {
+namespace {
+
+using RawFunction = void (*)();
+
+// Builtin function pointer -> muparser name ("sin", "min", ...).
+const std::map<RawFunction, std::string>& builtin_functions() {
+  static const std::map<RawFunction, std::string> table = [] {
+    std::map<RawFunction, std::string> out;
+    const std::lock_guard lock(muparser_mutex());
+    const mu::Parser probe;
+    for (const auto& [name, callback] : probe.GetFunDef()) {
+      const int argc = callback.GetArgc();
+      if (argc != 1 && argc != 2 && argc != -1) continue;
+      mu::Parser p;
+      double x = 0.5;
+      double y = 0.25;
+      p.DefineVar("x", &x);
+      p.DefineVar("y", &y);
+      p.SetExpr(name + (argc == 1 ? "(x)" : "(x,y)"));
+      (void)p.Eval();
+      const mu::SToken* tok = p.GetByteCode().GetBase();
+      std::size_t n = 0;
+      while (tok[n].Cmd != mu::cmEND) ++n;
+      if (n > 0 && tok[n - 1].Cmd == mu::cmFUNC) {
+        out.emplace(reinterpret_cast<RawFunction>(tok[n - 1].Fun.cb._pRawFun), name);
+      }
+    }
+    return out;
+  }();
+  return table;
+}
+
+class CWriter {
+ public:
+  CWriter(const std::vector<Expression::Instruction>& program, std::string_view input,
+          std::string_view what)
+      : program_(program), input_(input), what_(what) {}
+
+  // Emits instructions [lo, hi) starting at stack depth d; returns the depth
+  // after them.
+  int range(std::size_t lo, std::size_t hi, int d, int indent) {
+    std::size_t i = lo;
+    while (i < hi) {
+      const Expression::Instruction& ins = program_[i];
+      if (ins.op == kIf) {
+        // muparser's c ? a : b:  [c] IF->A [a] JUMP->B  A: [b]  B:
+        const auto a = static_cast<std::size_t>(ins.arg);
+        if (a <= i + 1 || a > hi || program_[a - 1].op != kJump) refuse_ternary();
+        const auto b = static_cast<std::size_t>(program_[a - 1].arg);
+        if (b < a || b > hi) refuse_ternary();
+        --d;
+        line(indent, "if (" + t(d) + " != 0.0) {");
+        const int then_depth = range(i + 1, a - 1, d, indent + 1);
+        line(indent, "} else {");
+        const int else_depth = range(a, b, d, indent + 1);
+        line(indent, "}");
+        if (then_depth != d + 1 || else_depth != d + 1) refuse_ternary();
+        d = then_depth;
+        i = b;
+        continue;
+      }
+      d = one(ins, d, indent);
+      ++i;
+    }
+    return d;
+  }
+
+  std::string body;
+  std::set<std::string> math;
+
+ private:
+  [[noreturn]] void refuse_ternary() const {
+    fail(what_,
+         "the C export cannot write this ternary 'c ? a : b' (its branches are not laid "
+         "out as if/else); rewrite the term without '?'");
+  }
+
+  static std::string t(int d) { return "t" + std::to_string(d); }
+  std::string slot(int s) const { return std::string(input_) + "[" + std::to_string(s) + "]"; }
+  void line(int indent, const std::string& text) {
+    body.append(static_cast<std::size_t>(2 * indent), ' ');
+    body += text;
+    body += '\n';
+  }
+  std::string literal(double value) {
+    if (std::isnan(value)) {
+      fail(what_, "folds to a NaN constant, which C cannot write exactly; the C export refuses it");
+    }
+    if (std::isinf(value)) math.insert("HUGE_VAL");
+    return c_double_literal(value);
+  }
+
+  int one(const Expression::Instruction& ins, int d, int indent) {
+    auto set = [&](int level, const std::string& rhs) {
+      line(indent, t(level) + " = " + rhs + ";");
+    };
+    auto binary = [&](const char* op) {
+      set(d - 2, t(d - 2) + " " + op + " " + t(d - 1));
+      return d - 1;
+    };
+    auto compare = [&](const char* op) {
+      set(d - 2, "(" + t(d - 2) + " " + op + " " + t(d - 1) + ") ? 1.0 : 0.0");
+      return d - 1;
+    };
+    switch (ins.op) {
+      case kVal: set(d, literal(ins.value)); return d + 1;
+      case kVar: set(d, slot(ins.arg)); return d + 1;
+      case kVarPow2: set(d, slot(ins.arg) + " * " + slot(ins.arg)); return d + 1;
+      case kVarPow3:
+        set(d, slot(ins.arg) + " * " + slot(ins.arg) + " * " + slot(ins.arg));
+        return d + 1;
+      case kVarPow4:
+        set(d,
+            slot(ins.arg) + " * " + slot(ins.arg) + " * " + slot(ins.arg) + " * " + slot(ins.arg));
+        return d + 1;
+      case kVarMul:
+        set(d, slot(ins.arg) + " * " + literal(ins.value) + " + " + literal(ins.value2));
+        return d + 1;
+      case kLe: return compare("<=");
+      case kGe: return compare(">=");
+      case kNeq: return compare("!=");
+      case kEq: return compare("==");
+      case kLt: return compare("<");
+      case kGt: return compare(">");
+      case kAdd: return binary("+");
+      case kSub: return binary("-");
+      case kMul: return binary("*");
+      case kDiv: return binary("/");
+      case kPow: {
+        // The operands pass through volatile locals, so that no compiler can
+        // rewrite pow for a base or exponent it knows (clang turns pow(2, x)
+        // into exp2(x), gcc pow(x, 2) into x * x): the library calls pow.
+        math.insert("pow");
+        line(indent, "{");
+        line(indent + 1, "volatile double base = " + t(d - 2) + ";");
+        line(indent + 1, "volatile double exponent = " + t(d - 1) + ";");
+        line(indent + 1, t(d - 2) + " = pow(base, exponent);");
+        line(indent, "}");
+        return d - 1;
+      }
+      case kLand:
+        set(d - 2, "(" + t(d - 2) + " != 0.0 && " + t(d - 1) + " != 0.0) ? 1.0 : 0.0");
+        return d - 1;
+      case kLor:
+        set(d - 2, "(" + t(d - 2) + " != 0.0 || " + t(d - 1) + " != 0.0) ? 1.0 : 0.0");
+        return d - 1;
+      case kAddVar: set(d - 1, t(d - 1) + " + " + slot(ins.arg)); return d;
+      case kSubVar: set(d - 1, t(d - 1) + " - " + slot(ins.arg)); return d;
+      case kMulVar: set(d - 1, t(d - 1) + " * " + slot(ins.arg)); return d;
+      case kDivVar: set(d - 1, t(d - 1) + " / " + slot(ins.arg)); return d;
+      case kAddVal: set(d - 1, t(d - 1) + " + " + literal(ins.value)); return d;
+      case kSubVal: set(d - 1, t(d - 1) + " - " + literal(ins.value)); return d;
+      case kMulVal: set(d - 1, t(d - 1) + " * " + literal(ins.value)); return d;
+      case kDivVal: set(d - 1, t(d - 1) + " / " + literal(ins.value)); return d;
+      case kNeg: set(d - 1, "-" + t(d - 1)); return d;
+      case kFunc1: set(d - 1, function1(name_of(ins), t(d - 1))); return d;
+      case kFunc2: {
+        const std::string name = name_of(ins);
+        if (name != "atan2") unknown_function();
+        math.insert("atan2");
+        set(d - 2, "atan2(" + t(d - 2) + ", " + t(d - 1) + ")");
+        return d - 1;
+      }
+      case kFuncN: return variadic(name_of(ins), d, ins.arg, indent);
+      case kJump:
+        fail(what_, "the C export cannot write this ternary 'c ? a : b' (a jump outside if/else)");
+      default: unknown_function();
+    }
+  }
+
+  [[noreturn]] void unknown_function() const {
+    fail(what_,
+         "calls a function that is not one of muparser's builtins; the C export cannot "
+         "write it");
+  }
+
+  std::string name_of(const Expression::Instruction& ins) const {
+    const auto& table = builtin_functions();
+    const auto it = table.find(ins.function);
+    if (it == table.end()) unknown_function();
+    return it->second;
+  }
+
+  // muparser's one-argument builtins (MathImpl in muParserTemplateMagic.h).
+  std::string function1(const std::string& name, const std::string& v) {
+    static const std::set<std::string> plain = {"sin",  "cos",  "tan",  "asin",  "acos", "atan",
+                                                "sinh", "cosh", "tanh", "log10", "exp",  "sqrt"};
+    if (plain.count(name) != 0) {
+      math.insert(name);
+      return name + "(" + v + ")";
+    }
+    if (name == "log" || name == "ln") {
+      math.insert("log");
+      return "log(" + v + ")";
+    }
+    if (name == "log2") {  // log(v) / log((T)2); log(2) written as its value
+      math.insert("log");
+      return "log(" + v + ") / " + c_double_literal(std::log(2.0));
+    }
+    if (name == "asinh") {  // log(v + sqrt(v * v + 1))
+      math.insert("log");
+      math.insert("sqrt");
+      return "log(" + v + " + sqrt(" + v + " * " + v + " + 1.0))";
+    }
+    if (name == "acosh") {  // log(v + sqrt(v * v - 1))
+      math.insert("log");
+      math.insert("sqrt");
+      return "log(" + v + " + sqrt(" + v + " * " + v + " - 1.0))";
+    }
+    if (name == "atanh") {  // (T)0.5 * log((1 + v) / (1 - v))
+      math.insert("log");
+      return "0.5 * log((1.0 + " + v + ") / (1.0 - " + v + "))";
+    }
+    if (name == "abs") return "(" + v + " >= 0.0) ? " + v + " : -" + v;
+    if (name == "rint") {  // floor(v + (T)0.5)
+      math.insert("floor");
+      return "floor(" + v + " + 0.5)";
+    }
+    if (name == "sign") return "(" + v + " < 0.0) ? -1.0 : (" + v + " > 0.0) ? 1.0 : 0.0";
+    unknown_function();
+  }
+
+  // sum, avg: fRes = 0; fRes += a[i]. min, max: fRes = a[0], then
+  // fRes = std::min(fRes, a[i]) = (a[i] < fRes ? a[i] : fRes) for i >= 1
+  // (i = 0 leaves a[0] as it is); std::max(fRes, a[i]) = (fRes < a[i] ? a[i] : fRes).
+  int variadic(const std::string& name, int d, int n, int indent) {
+    const int b = d - n;
+    if (name == "sum" || name == "avg") {
+      std::string sum = "0.0";
+      for (int q = 0; q < n; ++q) sum += " + " + t(b + q);
+      if (name == "avg") sum = "(" + sum + ") / " + c_double_literal(static_cast<double>(n));
+      line(indent, t(b) + " = " + sum + ";");
+      return b + 1;
+    }
+    if (name == "min" || name == "max") {
+      for (int q = 1; q < n; ++q) {
+        const std::string cond = name == "min" ? t(b + q) + " < " + t(b) : t(b) + " < " + t(b + q);
+        line(indent, "if (" + cond + ") " + t(b) + " = " + t(b + q) + ";");
+      }
+      return b + 1;
+    }
+    unknown_function();
+  }
+
+  const std::vector<Expression::Instruction>& program_;
+  std::string_view input_;
+  std::string_view what_;
+};
+
+}  // namespace
+
+Expression::CCode Expression::to_c(std::string_view input, std::string_view what) const {
+  CWriter writer(program_, input, what);
+  const int depth = writer.range(0, program_.size(), 0, 1);
+  if (depth != 1) fail(what, "internal error: the C program does not leave one value");
+  CCode out;
+  std::string declare = "  double";
+  for (int d = 0; d < stack_depth_; ++d) {
+    declare += (d == 0 ? " t" : ", t") + std::to_string(d) + " = 0.0";
+  }
+  out.body = declare + ";\n" + writer.body + "  return t0;\n";
+  out.math.assign(writer.math.begin(), writer.math.end());
+  return out;
 }
 
 }  // namespace ngrc

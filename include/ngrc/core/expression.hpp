@@ -61,6 +61,29 @@ class Expression {
   /// Which constants the text names (before folding), sorted.
   [[nodiscard]] const std::vector<std::string>& constants_used() const { return constants_used_; }
 
+  /// The compiled program as C99, for the C export (c_export.hpp).
+  struct CCode {
+    /// The statements of the body of a function `double f(const double* IN)`
+    /// (IN[j] is slot j), two-space indented, ending with a return. They apply
+    /// the same IEEE operations to the same values in the same order as
+    /// operator() (muparser's optimised program, constants folded, one local
+    /// temporary t<d> per stack level), with muparser's builtins written out
+    /// as muparser defines them (abs(v) = v >= 0 ? v : -v, rint(v) =
+    /// floor(v + 0.5), log2(v) = log(v) / log(2), min and max as std::min
+    /// and std::max folded from the left, sum from 0, ...).
+    std::string body;
+    /// The <math.h> functions the body calls (sorted, unique), e.g. {"sin"};
+    /// "HUGE_VAL" when a folded constant is infinite.
+    std::vector<std::string> math;
+  };
+
+  /// The program as C99 statements reading the slots from the array named
+  /// `input`. Throws InputError prefixed with `what` (e.g. "term 'x ? 1 :
+  /// 2'") naming a construct that cannot be written exactly in C: a constant
+  /// that folds to NaN, a function that is not a muparser builtin, a ternary
+  /// whose branches muparser did not lay out as if/else.
+  [[nodiscard]] CCode to_c(std::string_view input, std::string_view what) const;
+
   /// One instruction of the compiled program (an implementation detail,
   /// public only so that the evaluator can be a free function).
   struct Instruction {
