@@ -6,7 +6,11 @@
 
 #include <stdexcept>
 
+#include <Eigen/Core>
+#include <cstddef>
+
 #include "ngrc/core/model.hpp"
+#include "ngrc/core/orbits.hpp"
 #include "ngrc/core/plant.hpp"
 #include "ngrc/core/train.hpp"
 
@@ -24,6 +28,13 @@ inline const Model& paper_model() {
     return *r.model;
   }();
   return model;
+}
+
+/// The n-th fixed point of the uncontrolled map (1-based, in the order of
+/// orbits.hpp): P_U1 for n = 1, P_U2 for n = 2.
+inline Eigen::Vector2d henon_fixed_point(int n) {
+  static const auto orbits = find_periodic_orbits(henon(), {});
+  return orbits.at(static_cast<std::size_t>(n - 1)).points.row(0).transpose();
 }
 
 }  // namespace ngrc::test

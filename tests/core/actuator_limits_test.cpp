@@ -198,10 +198,7 @@ const DesiredTrajectory& p_u2() {
 }
 
 const Eigen::Vector2d& p_u1() {
-  static const Eigen::Vector2d x = [] {
-    const auto orbits = ngrc::find_periodic_orbits(henon(), {});
-    return Eigen::Vector2d(orbits.at(0).points.row(0).transpose());
-  }();
+  static const Eigen::Vector2d x = ngrc::test::henon_fixed_point(1);
   return x;
 }
 

@@ -37,6 +37,7 @@ using ngrc::OnlineController;
 // The paper's plant and model (paper_henon.hpp).
 using ngrc::test::henon;
 using ngrc::test::paper_model;
+const auto fixed_point = ngrc::test::henon_fixed_point;
 
 // A model with two delay taps of x only: x[i+1] = 1 - a x[i]^2 + b x[i-1] + u[i]
 // is the Henon map written in x alone, so the features represent it exactly
@@ -53,11 +54,6 @@ const Model& taps2_model() {
     return *r.model;
   }();
   return model;
-}
-
-Eigen::Vector2d fixed_point(int n) {
-  static const auto orbits = ngrc::find_periodic_orbits(henon(), {});
-  return orbits.at(static_cast<std::size_t>(n - 1)).points.row(0).transpose();
 }
 
 Eigen::MatrixXd gain(double k) {
