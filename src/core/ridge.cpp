@@ -1,6 +1,7 @@
 #include "ngrc/core/ridge.hpp"
 
 #include <fmt/format.h>
+#include <Eigen/Householder>
 #include <Eigen/QR>
 #include <Eigen/SVD>
 #include <algorithm>
@@ -37,18 +38,16 @@ std::string FeatureRelation::describe(const std::vector<std::string>& names) con
   return fmt::format("{} = {}", name(feature), rhs);
 }
 
-std::vector<FeatureRelation> collinear_features(const Eigen::MatrixXd& features, int gap) {
-  const Eigen::Index n = features.rows();
+namespace {
+
+// The relations behind a rank gap of `gap` in a design whose right singular
+// vectors and singular values are those of O^T diag(1 / scale): the scaled
+// design itself (collinear_features), or the R factor of its QR (the
+// blocked fit), since Q^T is orthogonal.
+std::vector<FeatureRelation> relations_of_scaled_design(const Eigen::MatrixXd& design,
+                                                        const Eigen::VectorXd& scale, int gap) {
+  const Eigen::Index n = design.cols();
   std::vector<FeatureRelation> relations;
-  if (gap <= 0 || n == 0 || features.cols() == 0) return relations;
-  gap = static_cast<int>(std::min<Eigen::Index>(gap, n));
-  // Column scaling: a relation among features of very different sizes (c = 1
-  // beside x^2 ~ 1e-6) is found as well as one among features of one size.
-  Eigen::VectorXd scale = features.rowwise().norm();
-  for (Eigen::Index j = 0; j < n; ++j) {
-    if (!(scale(j) > 0.0)) scale(j) = 1.0;
-  }
-  const Eigen::MatrixXd design = features.transpose() * scale.cwiseInverse().asDiagonal();
   const Eigen::BDCSVD<Eigen::MatrixXd> svd(design, Eigen::ComputeThinV);
   // Singular values are sorted decreasingly: the null space is at the end.
   Eigen::MatrixXd basis = svd.matrixV().rightCols(gap).transpose();  // gap x n
@@ -85,6 +84,29 @@ std::vector<FeatureRelation> collinear_features(const Eigen::MatrixXd& features,
   return relations;
 }
 
+// The column scaling of collinear_features: the norm of each feature over
+// the samples (1 for a zero feature). A relation among features of very
+// different sizes (c = 1 beside x^2 ~ 1e-6) is found as well as one among
+// features of one size.
+Eigen::VectorXd feature_scale(const Eigen::MatrixXd& features) {
+  Eigen::VectorXd scale = features.rowwise().norm();
+  for (Eigen::Index j = 0; j < scale.size(); ++j) {
+    if (!(scale(j) > 0.0)) scale(j) = 1.0;
+  }
+  return scale;
+}
+
+}  // namespace
+
+std::vector<FeatureRelation> collinear_features(const Eigen::MatrixXd& features, int gap) {
+  const Eigen::Index n = features.rows();
+  if (gap <= 0 || n == 0 || features.cols() == 0) return {};
+  gap = static_cast<int>(std::min<Eigen::Index>(gap, n));
+  const Eigen::VectorXd scale = feature_scale(features);
+  const Eigen::MatrixXd design = features.transpose() * scale.cwiseInverse().asDiagonal();
+  return relations_of_scaled_design(design, scale, gap);
+}
+
 PredictionNrmse prediction_nrmse(const Eigen::MatrixXd& weights, const Eigen::MatrixXd& features,
                                  const Eigen::MatrixXd& targets) {
   PredictionNrmse out;
@@ -110,7 +132,13 @@ double prediction_rmse(const Eigen::MatrixXd& weights, const Eigen::MatrixXd& fe
   return std::sqrt(residual.squaredNorm() / static_cast<double>(targets.size()));
 }
 
-RidgeFit fit_ridge(const Eigen::MatrixXd& features, const Eigen::MatrixXd& targets, double alpha) {
+namespace {
+
+// The checks and statuses shared by both fits: throws for a bad alpha or
+// mismatched sizes, sets alpha and samples, and returns false with the
+// status set when there is nothing to factor.
+bool prepare_fit(const Eigen::MatrixXd& features, const Eigen::MatrixXd& targets, double alpha,
+                 RidgeFit& fit) {
   if (!std::isfinite(alpha) || alpha < 0.0) {
     throw InputError(fmt::format("ridge: alpha must be finite and >= 0, got {}", alpha));
   }
@@ -118,19 +146,43 @@ RidgeFit fit_ridge(const Eigen::MatrixXd& features, const Eigen::MatrixXd& targe
     throw InputError(fmt::format("ridge: {} feature columns but {} target columns", features.cols(),
                                  targets.cols()));
   }
-  RidgeFit fit;
   fit.alpha = alpha;
   fit.samples = static_cast<int>(features.cols());
-  const Eigen::Index n = features.rows();
-  const Eigen::Index m = features.cols();
-  if (m == 0 || n == 0) {
+  if (features.cols() == 0 || features.rows() == 0) {
     fit.status = FitStatus::no_data;
-    return fit;
+    return false;
   }
   if (!features.allFinite() || !targets.allFinite()) {
     fit.status = FitStatus::non_finite;
-    return fit;
+    return false;
   }
+  return true;
+}
+
+// The rank threshold of numpy's matrix_rank, |r_kk| > max(rows, n) eps |r_11|.
+double rank_threshold(Eigen::Index rows, Eigen::Index n) {
+  return static_cast<double>(std::max(rows, n)) * std::numeric_limits<double>::epsilon();
+}
+
+// kappa_1(R) = |R|_1 |R^-1|_1 of the n x n upper triangle of `r`, computed
+// exactly (n is small). kappa_2(A) = kappa_2(R), and kappa_1(R) is within a
+// factor n of it; a full SVD would cost several times the fit.
+template <class R>
+double condition_1(const R& factor, Eigen::Index n) {
+  const auto r = factor.topLeftCorner(n, n).template triangularView<Eigen::Upper>();
+  const Eigen::MatrixXd r_inv = r.solve(Eigen::MatrixXd::Identity(n, n));
+  const Eigen::MatrixXd r_full = r;
+  return r_full.cwiseAbs().colwise().sum().maxCoeff() * r_inv.cwiseAbs().colwise().sum().maxCoeff();
+}
+
+}  // namespace
+
+RidgeFit fit_ridge(const Eigen::MatrixXd& features, const Eigen::MatrixXd& targets, double alpha) {
+  if (features.size() >= kBlockedFitValues) return fit_ridge_blocked(features, targets, alpha);
+  RidgeFit fit;
+  if (!prepare_fit(features, targets, alpha, fit)) return fit;
+  const Eigen::Index n = features.rows();
+  const Eigen::Index m = features.cols();
 
   // Stacked design A = [O^T; sqrt(alpha) I] (the second block only if alpha > 0).
   const Eigen::Index rows = alpha > 0.0 ? m + n : m;
@@ -142,10 +194,9 @@ RidgeFit fit_ridge(const Eigen::MatrixXd& features, const Eigen::MatrixXd& targe
     design.bottomRows(n) = std::sqrt(alpha) * Eigen::MatrixXd::Identity(n, n);
   }
 
-  // Rank-revealing QR, A P = Q R, with the rank threshold of numpy's
-  // matrix_rank: |r_kk| > max(rows, n) eps |r_11|.
+  // Rank-revealing QR, A P = Q R.
   Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(rows, n);
-  qr.setThreshold(static_cast<double>(std::max(rows, n)) * std::numeric_limits<double>::epsilon());
+  qr.setThreshold(rank_threshold(rows, n));
   qr.compute(design);
   fit.rank = static_cast<int>(qr.rank());
   if (fit.rank < n) {
@@ -155,15 +206,75 @@ RidgeFit fit_ridge(const Eigen::MatrixXd& features, const Eigen::MatrixXd& targe
     if (m >= n) fit.relations = collinear_features(features, static_cast<int>(n) - fit.rank);
     return fit;
   }
-  // Condition number kappa_1(R) = |R|_1 |R^-1|_1 of the triangular factor,
-  // computed exactly (n is small). kappa_2(A) = kappa_2(R), and kappa_1(R) is
-  // within a factor n of it; a full SVD would cost several times the fit.
-  const auto r = qr.matrixR().topLeftCorner(n, n).triangularView<Eigen::Upper>();
-  const Eigen::MatrixXd r_inv = r.solve(Eigen::MatrixXd::Identity(n, n));
-  const Eigen::MatrixXd r_full = r;
-  fit.condition_number =
-      r_full.cwiseAbs().colwise().sum().maxCoeff() * r_inv.cwiseAbs().colwise().sum().maxCoeff();
+  fit.condition_number = condition_1(qr.matrixR(), n);
   fit.weights = qr.solve(rhs).transpose();
+  fit.status = FitStatus::ok;
+  fit.train_rmse = prediction_rmse(fit.weights, features, targets);
+  return fit;
+}
+
+RidgeFit fit_ridge_blocked(const Eigen::MatrixXd& features, const Eigen::MatrixXd& targets,
+                           double alpha, Eigen::Index block_rows) {
+  RidgeFit fit;
+  if (!prepare_fit(features, targets, alpha, fit)) return fit;
+  if (block_rows < 0) throw InputError("ridge: block_rows must be >= 0");
+  const Eigen::Index n = features.rows();
+  const Eigen::Index m = features.cols();
+  const Eigen::Index d = targets.rows();
+  const Eigen::Index rows = alpha > 0.0 ? m + n : m;
+  const Eigen::Index block =
+      std::min(rows, block_rows > 0 ? block_rows : std::max<Eigen::Index>(4 * n, 1024));
+
+  // The rows of [A | B] = [O^T Y^T; sqrt(alpha) I 0] are streamed in blocks
+  // through `work`, whose first n rows hold [R | Q^T B] of the rows so far
+  // (zero at the start) and the rest the next block. The blocked Householder
+  // QR of `work`, in place, gives the [R | Q^T B] of all rows so far in its
+  // first n rows: the reflectors of the columns of B touch rows >= n only.
+  Eigen::MatrixXd work = Eigen::MatrixXd::Zero(n + block, n + d);
+  const double root_alpha = std::sqrt(alpha);
+  for (Eigen::Index first = 0; first < rows; first += block) {
+    const Eigen::Index count = std::min(block, rows - first);
+    auto next = work.middleRows(n, count);
+    const Eigen::Index samples = std::clamp<Eigen::Index>(m - first, 0, count);
+    next.topLeftCorner(samples, n) = features.middleCols(first, samples).transpose();
+    next.topRightCorner(samples, d) = targets.middleCols(first, samples).transpose();
+    if (samples < count) {  // rows of sqrt(alpha) I
+      next.bottomRows(count - samples).setZero();
+      for (Eigen::Index i = samples; i < count; ++i) next(i, first + i - m) = root_alpha;
+    }
+    Eigen::Ref<Eigen::MatrixXd> stacked = work.topRows(n + count);
+    const Eigen::HouseholderQR<Eigen::Ref<Eigen::MatrixXd>> qr(stacked);
+    work.topLeftCorner(n, n).triangularView<Eigen::StrictlyLower>().setZero();
+  }
+  const Eigen::MatrixXd r = work.topLeftCorner(n, n);
+  const Eigen::MatrixXd c = work.topRightCorner(n, d);
+  work.resize(0, 0);
+
+  // The rank-revealing QR of R (n x n): R P = Q2 R2, so A P = (Q Q2) R2 is
+  // the pivoted QR of A, and rank and kappa_1 are read from R2 as for A.
+  Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(n, n);
+  qr.setThreshold(rank_threshold(rows, n));
+  qr.compute(r);
+  fit.rank = static_cast<int>(qr.rank());
+  if (fit.rank < n) {
+    fit.condition_number = std::numeric_limits<double>::infinity();
+    fit.status = FitStatus::rank_deficient;
+    if (m >= n) {
+      const int gap = static_cast<int>(n) - fit.rank;
+      // R diag(1 / scale) has the singular values and right singular vectors
+      // of O^T diag(1 / scale) when alpha = 0.
+      if (alpha == 0.0) {
+        const Eigen::VectorXd scale = feature_scale(features);
+        fit.relations =
+            relations_of_scaled_design(r * scale.cwiseInverse().asDiagonal(), scale, gap);
+      } else {
+        fit.relations = collinear_features(features, gap);
+      }
+    }
+    return fit;
+  }
+  fit.condition_number = condition_1(qr.matrixR(), n);
+  fit.weights = qr.solve(c).transpose();
   fit.status = FitStatus::ok;
   fit.train_rmse = prediction_rmse(fit.weights, features, targets);
   return fit;

@@ -294,11 +294,10 @@ TrainResult train_from_segments(std::vector<TrainingSegment> segments,
         files, samples, width, static_cast<long long>(samples) * width, kMaxTrainingValues));
   }
   result.data.segments = std::move(segments);
-  const Dataset all = dataset_from_segments(spec, result.data.segments);
-  result.data.train.features = all.features.leftCols(train_points);
-  result.data.train.targets = all.targets.leftCols(train_points);
+  Dataset all = dataset_from_segments(spec, result.data.segments);
   result.data.test.features = all.features.middleCols(train_points, test_points);
   result.data.test.targets = all.targets.middleCols(train_points, test_points);
+  split_off_training(all, train_points, result.data.train);
 
   static const std::vector<double> no_noise;
   const FitSettings settings{spec,

@@ -158,6 +158,12 @@ TrainingSegment make_segment(const std::vector<double>& states, const std::vecto
 
 }  // namespace
 
+void split_off_training(Dataset& all, Eigen::Index train_points, Dataset& train) {
+  all.features.conservativeResize(Eigen::NoChange, train_points);
+  all.targets.conservativeResize(Eigen::NoChange, train_points);
+  train = std::move(all);
+}
+
 std::pair<int, Eigen::Index> TrainingData::sample_origin(Eigen::Index sample) const {
   Eigen::Index left = sample;
   for (std::size_t s = 0; s < segments.size(); ++s) {
@@ -296,11 +302,12 @@ TrainingData generate_training_data(const Plant& plant, const FeatureSpec& spec,
     }
   }
   out.complete = true;
-  const Dataset all = dataset_from_segments(spec, out.segments);
-  out.train.features = all.features.leftCols(options.train_points);
-  out.train.targets = all.targets.leftCols(options.train_points);
+  // The training samples keep the dataset's storage (shrunk in place), so a
+  // large design is held once.
+  Dataset all = dataset_from_segments(spec, out.segments);
   out.test.features = all.features.rightCols(options.test_points);
   out.test.targets = all.targets.rightCols(options.test_points);
+  split_off_training(all, options.train_points, out.train);
   return out;
 }
 

@@ -353,6 +353,154 @@ TEST(CollinearFeatures, FewerSamplesThanFeaturesNameNoRelation) {
   EXPECT_TRUE(ngrc::fit_ridge(gaussian(3, 20, 25), gaussian(1, 20, 26), 0.0).relations.empty());
 }
 
+// ---- the blocked fit of large designs -----------------------------------------
+//
+// fit_ridge_blocked on small problems, with blocks smaller than the design so
+// that several R factors are stacked: the same weights, rank, condition
+// number and relations as the pivoted QR of the whole design.
+
+TEST(BlockedFit, RecoversTheHenonWeightsFromTenPointsForEveryBlockSize) {
+  for (std::uint64_t seed : {1ULL, 2ULL, 3ULL, 42ULL}) {
+    const auto data = henon_data(10, 0, seed);
+    const auto whole = ngrc::fit_ridge(data.train.features, data.train.targets, 0.0);
+    for (Eigen::Index block : {1, 3, 7, 10, 0}) {
+      const auto fit = ngrc::fit_ridge_blocked(data.train.features, data.train.targets, 0.0, block);
+      ASSERT_EQ(fit.status, FitStatus::ok) << fit.brief_report();
+      EXPECT_EQ(fit.rank, 7);
+      EXPECT_EQ(fit.samples, 10);
+      // One-row blocks stack ten QRs, each rounding at kappa eps ~ 1e3 eps:
+      // measured up to 3.5e-13 over seeds 1..100 (blocks of 3 or more and
+      // the whole design stay within 1e-13, as the pivoted fit does).
+      EXPECT_EIGEN_NEAR(fit.weights, henon_weights(), block == 1 ? 1e-12 : 1e-13);
+      EXPECT_LT(fit.train_rmse, 1e-14);
+      // kappa_1 of R2 = Q2^T R P against that of the pivoted QR of A: the
+      // same matrix up to rounding of relative size kappa eps (kappa ~ 1e2).
+      EXPECT_NEAR(fit.condition_number / whole.condition_number, 1.0, 1e-10) << block;
+    }
+  }
+}
+
+// O^T = U diag(s) V^T with orthonormal U (m x n), V (n x n) and s
+// log-spaced from 1 to 1 / kappa.
+Eigen::MatrixXd conditioned_design(int m, int n, double kappa, std::uint64_t seed) {
+  const Eigen::HouseholderQR<Eigen::MatrixXd> qr_u(gaussian(m, n, seed));
+  const Eigen::HouseholderQR<Eigen::MatrixXd> qr_v(gaussian(n, n, seed + 1));
+  const Eigen::MatrixXd u = qr_u.householderQ() * Eigen::MatrixXd::Identity(m, n);
+  const Eigen::MatrixXd v = qr_v.householderQ();
+  Eigen::VectorXd s(n);
+  for (int i = 0; i < n; ++i) s(i) = std::pow(kappa, -static_cast<double>(i) / (n - 1));
+  return u * s.asDiagonal() * v.transpose();
+}
+
+TEST(BlockedFit, AnIllConditionedDesignGivesThePivotedFitsWeights) {
+  // kappa_2 = 1e7 and consistent targets Y = W O: a backward-stable QR
+  // solve has a forward error of order kappa eps |W| ~ 1e-9 |W|. Both fits
+  // are held to 1e-8 |W| (measured: see the issue 9 report), far below the
+  // 1e-2 |W| that the normal equations (kappa^2 eps ~ 1e-2) would leave.
+  const int m = 600;
+  const int n = 30;
+  const double kappa = 1e7;
+  const Eigen::MatrixXd ot = conditioned_design(m, n, kappa, 31);
+  const Eigen::MatrixXd w_true = gaussian(3, n, 33);
+  const Eigen::MatrixXd y = w_true * ot.transpose();
+  const auto whole = ngrc::fit_ridge(ot.transpose(), y, 0.0);
+  ASSERT_TRUE(whole.ok());
+  const double scale = w_true.cwiseAbs().maxCoeff();
+  EXPECT_EIGEN_NEAR(whole.weights, w_true, 1e-8 * scale);
+  for (Eigen::Index block : {7, 64, 0}) {
+    const auto fit = ngrc::fit_ridge_blocked(ot.transpose(), y, 0.0, block);
+    ASSERT_TRUE(fit.ok()) << block;
+    EXPECT_EQ(fit.rank, n);
+    EXPECT_EIGEN_NEAR(fit.weights, w_true, 1e-8 * scale);
+    // kappa_1 within a factor n of kappa_2 (ConditionNumberIsTheSingularValueRatio),
+    // and the same as the whole design's to rounding times kappa.
+    EXPECT_GE(fit.condition_number, kappa / n);
+    EXPECT_LE(fit.condition_number, kappa * n);
+    EXPECT_NEAR(fit.condition_number / whole.condition_number, 1.0, 1e-6);
+  }
+}
+
+TEST(BlockedFit, PositiveAlphaMatchesTheNormalEquations) {
+  // The rows of sqrt(alpha) I follow the samples; a block of 13 rows holds
+  // samples and ridge rows together (40 samples + 7 rows: 13, 13, 13, 8).
+  const Eigen::MatrixXd o = gaussian(7, 40, 11);
+  const Eigen::MatrixXd y = gaussian(2, 40, 12);
+  for (double alpha : {1e-8, 1e-3, 0.1, 1.0, 25.0}) {
+    const Eigen::MatrixXd gram = o * o.transpose() + alpha * Eigen::MatrixXd::Identity(7, 7);
+    const Eigen::MatrixXd expected = gram.ldlt().solve(o * y.transpose()).transpose();
+    for (Eigen::Index block : {13, 0}) {
+      const auto fit = ngrc::fit_ridge_blocked(o, y, alpha, block);
+      ASSERT_TRUE(fit.ok());
+      EXPECT_EQ(fit.alpha, alpha);
+      EXPECT_EQ(fit.rank, 7);
+      EXPECT_EIGEN_NEAR(fit.weights, expected, 1e-13 * expected.cwiseAbs().maxCoeff());
+    }
+  }
+}
+
+TEST(BlockedFit, RankDeficiencyAndRelationsAreThoseOfThePivotedFit) {
+  Eigen::MatrixXd o = gaussian(5, 40, 21);
+  o.row(0) *= 1e-3;
+  o.row(2) *= 1e3;
+  o.row(3) = 2.5 * o.row(1) - o.row(0);
+  o.row(4).setZero();
+  const Eigen::MatrixXd y = gaussian(1, 40, 22);
+  const auto whole = ngrc::fit_ridge(o, y, 0.0);
+  const auto fit = ngrc::fit_ridge_blocked(o, y, 0.0, 7);
+  ASSERT_EQ(fit.status, FitStatus::rank_deficient);
+  EXPECT_EQ(fit.rank, 3);
+  EXPECT_EQ(fit.weights.size(), 0);
+  EXPECT_TRUE(std::isinf(fit.condition_number));
+  ASSERT_EQ(fit.relations.size(), whole.relations.size());
+  for (std::size_t r = 0; r < fit.relations.size(); ++r) {
+    EXPECT_EQ(fit.relations[r].feature, whole.relations[r].feature);
+    ASSERT_EQ(fit.relations[r].terms.size(), whole.relations[r].terms.size());
+    for (std::size_t t = 0; t < fit.relations[r].terms.size(); ++t) {
+      EXPECT_EQ(fit.relations[r].terms[t].first, whole.relations[r].terms[t].first);
+      EXPECT_NEAR(fit.relations[r].terms[t].second, whole.relations[r].terms[t].second, 1e-9);
+    }
+  }
+  // Fewer samples than features: rank deficient, no relation.
+  const auto few = ngrc::fit_ridge_blocked(gaussian(7, 6, 23), gaussian(1, 6, 24), 0.0, 4);
+  EXPECT_EQ(few.status, FitStatus::rank_deficient);
+  EXPECT_EQ(few.rank, 6);
+  EXPECT_TRUE(few.relations.empty());
+}
+
+TEST(BlockedFit, StatusesAndErrorsAreThoseOfFitRidge) {
+  EXPECT_EQ(ngrc::fit_ridge_blocked(Eigen::MatrixXd(7, 0), Eigen::MatrixXd(1, 0), 0.0).status,
+            FitStatus::no_data);
+  Eigen::MatrixXd o = gaussian(3, 5, 1);
+  o(1, 2) = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(ngrc::fit_ridge_blocked(o, gaussian(1, 5, 2), 0.0).status, FitStatus::non_finite);
+  EXPECT_THROW((void)ngrc::fit_ridge_blocked(gaussian(3, 5, 1), gaussian(1, 5, 2), -1.0),
+               InputError);
+  EXPECT_THROW((void)ngrc::fit_ridge_blocked(gaussian(3, 5, 1), gaussian(1, 4, 2), 0.0),
+               InputError);
+  EXPECT_THROW((void)ngrc::fit_ridge_blocked(gaussian(3, 5, 1), gaussian(1, 5, 2), 0.0, -1),
+               InputError);
+}
+
+TEST(BlockedFit, FitRidgeUsesItFromTheThresholdOn) {
+  // 64 features x 16384 samples = kBlockedFitValues: fit_ridge is the
+  // blocked fit with its default blocks, bit for bit; one sample less is
+  // the pivoted QR of the whole design, which rounds differently.
+  const Eigen::MatrixXd o = gaussian(64, 16384, 41);
+  const Eigen::MatrixXd y = gaussian(2, 16384, 42);
+  ASSERT_EQ(o.size(), ngrc::kBlockedFitValues);
+  const auto fit = ngrc::fit_ridge(o, y, 0.0);
+  const auto blocked = ngrc::fit_ridge_blocked(o, y, 0.0);
+  ASSERT_TRUE(fit.ok());
+  EXPECT_EQ(fit.weights, blocked.weights);
+  EXPECT_EQ(fit.condition_number, blocked.condition_number);
+  const Eigen::Index m = o.cols() - 1;
+  const auto below = ngrc::fit_ridge(o.leftCols(m), y.leftCols(m), 0.0);
+  const auto below_blocked = ngrc::fit_ridge_blocked(o.leftCols(m), y.leftCols(m), 0.0);
+  ASSERT_TRUE(below.ok());
+  EXPECT_NE(below.weights, below_blocked.weights);
+  EXPECT_EIGEN_NEAR(below.weights, below_blocked.weights, 1e-12);
+}
+
 // ---- NRMSE -----------------------------------------------------------------------
 
 TEST(PredictionNrmse, IsRmseOverTheStandardDeviationPerOutputAndPooled) {

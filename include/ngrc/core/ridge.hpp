@@ -13,6 +13,13 @@
 // factor are reported; for alpha = 0 a rank-deficient design is the status
 // rank_deficient and no weights are returned.
 //
+// Large designs (fit_ridge_blocked): the rows of the stacked design are
+// streamed in blocks through a blocked (unpivoted) Householder QR, each block
+// stacked under the R of the rows before it, so the fit holds one block and R
+// (n x n) beside the caller's features, never a copy of the design. The
+// pivoted QR then factors only R: R P = Q2 R2 makes A P = (Q Q2) R2 the
+// pivoted QR of A, so rank and condition are read as for the small fit.
+//
 // A rank-deficient design with at least as many samples as features has
 // collinear features: some column of O^T is a linear combination of others in
 // every sample, e.g. with taps over x and y of the Henon map, y_i = b x_{i-1}
@@ -80,10 +87,27 @@ struct RidgeFit {
   [[nodiscard]] std::string brief_report() const;
 };
 
+/// Designs of at least this many values (features.size(), n x M) are fitted
+/// by fit_ridge_blocked: once the design leaves the caches the unblocked
+/// pivoted QR runs at a fraction of the blocked one's speed. The paper's
+/// fits (n = 7) stay far below it.
+inline constexpr Eigen::Index kBlockedFitValues = Eigen::Index{1} << 20;
+
 /// The ridge fit of `targets` (d_out x M) on `features` (n x M). Throws
-/// InputError for a negative or non-finite alpha or mismatched sizes.
+/// InputError for a negative or non-finite alpha or mismatched sizes. At
+/// kBlockedFitValues or more it is fit_ridge_blocked.
 [[nodiscard]] RidgeFit fit_ridge(const Eigen::MatrixXd& features, const Eigen::MatrixXd& targets,
                                  double alpha);
+
+/// The same fit for large designs (see the top of this file): the stacked
+/// design streamed in blocks of `block_rows` rows (0: max(4 n, 1024))
+/// through a blocked Householder QR, then the pivoted QR of R. Extra memory:
+/// (n + block_rows) x (n + d_out) values and O(n^2), no copy of the design.
+/// The weights agree with fit_ridge's to rounding times the condition
+/// number; rank, condition number and relations are computed as there.
+[[nodiscard]] RidgeFit fit_ridge_blocked(const Eigen::MatrixXd& features,
+                                         const Eigen::MatrixXd& targets, double alpha,
+                                         Eigen::Index block_rows = 0);
 
 /// RMSE of W O against Y over all samples and outputs:
 /// sqrt( sum (W O - Y)^2 / (d_out M) ).

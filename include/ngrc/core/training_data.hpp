@@ -162,4 +162,9 @@ struct TrainingData {
 [[nodiscard]] Dataset dataset_from_segments(const FeatureSpec& spec,
                                             const std::vector<TrainingSegment>& segments);
 
+/// Moves the first `train_points` samples of `all` into `train`: the storage
+/// is shrunk in place (realloc), so a large design is never held twice.
+/// `all` is left empty; take the held-out samples from it first.
+void split_off_training(Dataset& all, Eigen::Index train_points, Dataset& train);
+
 }  // namespace ngrc
