@@ -8,6 +8,9 @@
 // "allocs/step" counter must read 0.
 #include <benchmark/benchmark.h>
 
+#include <Eigen/QR>
+#include <limits>
+
 #include "allocation_counter.hpp"
 #include "ngrc/ngrc.hpp"
 
@@ -125,6 +128,40 @@ void BM_FitRidge10(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_FitRidge10);
+
+// Reference kernel for BM_FitRidge10 (issue 9): the same 10 x 7 least-squares
+// fit with every size known at compile time, Householder QR without pivoting
+// (Eigen::Matrix<double, 10, 7>), plus what fit_ridge reports: the rank by
+// |r_kk| > max(m, n) eps max |r_jj| and kappa_1(R) from the triangular
+// inverse. "weight_diff" is its largest weight difference from fit_ridge.
+void BM_RefFit10x7(benchmark::State& state) {
+  const auto plant = ngrc::make_plant("henon");
+  ngrc::Rng rng(1);
+  ngrc::TrainingDataOptions data_options;
+  const auto data = ngrc::generate_training_data(*plant, ngrc::FeatureSpec{}, data_options, rng);
+  if (data.train.features.rows() != 7 || data.train.features.cols() != 10) std::abort();
+  const Eigen::Matrix<double, 10, 7> design = data.train.features.transpose();
+  const Eigen::Matrix<double, 10, 1> rhs = data.train.targets.transpose();
+  Eigen::Matrix<double, 1, 7> weights;
+  for (auto _ : state) {
+    const Eigen::HouseholderQR<Eigen::Matrix<double, 10, 7>> qr(design);
+    const Eigen::Matrix<double, 7, 7> r = qr.matrixQR().topRows<7>().triangularView<Eigen::Upper>();
+    const Eigen::Array<double, 7, 1> diag = r.diagonal().cwiseAbs();
+    const double threshold = 10.0 * std::numeric_limits<double>::epsilon() * diag.maxCoeff();
+    const int rank = static_cast<int>((diag > threshold).count());
+    const Eigen::Matrix<double, 7, 7> r_inv =
+        r.triangularView<Eigen::Upper>().solve(Eigen::Matrix<double, 7, 7>::Identity());
+    const double kappa =
+        r.cwiseAbs().colwise().sum().maxCoeff() * r_inv.cwiseAbs().colwise().sum().maxCoeff();
+    weights = qr.solve(rhs).transpose();
+    benchmark::DoNotOptimize(weights.data());
+    benchmark::DoNotOptimize(rank);
+    benchmark::DoNotOptimize(kappa);
+  }
+  const auto fit = ngrc::fit_ridge(data.train.features, data.train.targets, 0.0);
+  state.counters["weight_diff"] = (fit.weights - weights).cwiseAbs().maxCoeff();
+}
+BENCHMARK(BM_RefFit10x7);
 
 // The whole training on 10 points: data generation from the Henon map,
 // features, ridge fit and model construction.

@@ -110,6 +110,49 @@ double prediction_rmse(const Eigen::MatrixXd& weights, const Eigen::MatrixXd& fe
   return std::sqrt(residual.squaredNorm() / static_cast<double>(targets.size()));
 }
 
+namespace {
+
+using ColPivQR = Eigen::ColPivHouseholderQR<Eigen::MatrixXd>;
+
+// The rank-revealing QR of a design A (rows x n), A P = Q R, with the rank
+// threshold of numpy's matrix_rank: |r_kk| > max(rows, n) eps |r_11|.
+void factor_design(ColPivQR& qr, const Eigen::MatrixXd& design) {
+  const Eigen::Index rows = design.rows();
+  const Eigen::Index n = design.cols();
+  qr.setThreshold(static_cast<double>(std::max(rows, n)) * std::numeric_limits<double>::epsilon());
+  qr.compute(design);
+}
+
+// Rank, kappa_1(R), weights and training RMSE of `fit` from the QR of its
+// design (rhs: the targets, stacked like the design).
+void finish_fit_from_qr(const ColPivQR& qr, const Eigen::MatrixXd& rhs,
+                        const Eigen::MatrixXd& features, const Eigen::MatrixXd& targets,
+                        RidgeFit& fit) {
+  const Eigen::Index n = features.rows();
+  const Eigen::Index m = features.cols();
+  fit.rank = static_cast<int>(qr.rank());
+  if (fit.rank < n) {
+    fit.condition_number = std::numeric_limits<double>::infinity();
+    fit.status = FitStatus::rank_deficient;
+    // With as many samples as features the gap is structural: name it.
+    if (m >= n) fit.relations = collinear_features(features, static_cast<int>(n) - fit.rank);
+    return;
+  }
+  // Condition number kappa_1(R) = |R|_1 |R^-1|_1 of the triangular factor,
+  // computed exactly (n is small). kappa_2(A) = kappa_2(R), and kappa_1(R) is
+  // within a factor n of it; a full SVD would cost several times the fit.
+  const auto r = qr.matrixR().topLeftCorner(n, n).triangularView<Eigen::Upper>();
+  const Eigen::MatrixXd r_inv = r.solve(Eigen::MatrixXd::Identity(n, n));
+  const Eigen::MatrixXd r_full = r;
+  fit.condition_number =
+      r_full.cwiseAbs().colwise().sum().maxCoeff() * r_inv.cwiseAbs().colwise().sum().maxCoeff();
+  fit.weights = qr.solve(rhs).transpose();
+  fit.status = FitStatus::ok;
+  fit.train_rmse = prediction_rmse(fit.weights, features, targets);
+}
+
+}  // namespace
+
 RidgeFit fit_ridge(const Eigen::MatrixXd& features, const Eigen::MatrixXd& targets, double alpha) {
   if (!std::isfinite(alpha) || alpha < 0.0) {
     throw InputError(fmt::format("ridge: alpha must be finite and >= 0, got {}", alpha));
@@ -141,31 +184,9 @@ RidgeFit fit_ridge(const Eigen::MatrixXd& features, const Eigen::MatrixXd& targe
   if (alpha > 0.0) {
     design.bottomRows(n) = std::sqrt(alpha) * Eigen::MatrixXd::Identity(n, n);
   }
-
-  // Rank-revealing QR, A P = Q R, with the rank threshold of numpy's
-  // matrix_rank: |r_kk| > max(rows, n) eps |r_11|.
-  Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(rows, n);
-  qr.setThreshold(static_cast<double>(std::max(rows, n)) * std::numeric_limits<double>::epsilon());
-  qr.compute(design);
-  fit.rank = static_cast<int>(qr.rank());
-  if (fit.rank < n) {
-    fit.condition_number = std::numeric_limits<double>::infinity();
-    fit.status = FitStatus::rank_deficient;
-    // With as many samples as features the gap is structural: name it.
-    if (m >= n) fit.relations = collinear_features(features, static_cast<int>(n) - fit.rank);
-    return fit;
-  }
-  // Condition number kappa_1(R) = |R|_1 |R^-1|_1 of the triangular factor,
-  // computed exactly (n is small). kappa_2(A) = kappa_2(R), and kappa_1(R) is
-  // within a factor n of it; a full SVD would cost several times the fit.
-  const auto r = qr.matrixR().topLeftCorner(n, n).triangularView<Eigen::Upper>();
-  const Eigen::MatrixXd r_inv = r.solve(Eigen::MatrixXd::Identity(n, n));
-  const Eigen::MatrixXd r_full = r;
-  fit.condition_number =
-      r_full.cwiseAbs().colwise().sum().maxCoeff() * r_inv.cwiseAbs().colwise().sum().maxCoeff();
-  fit.weights = qr.solve(rhs).transpose();
-  fit.status = FitStatus::ok;
-  fit.train_rmse = prediction_rmse(fit.weights, features, targets);
+  ColPivQR qr(rows, n);
+  factor_design(qr, design);
+  finish_fit_from_qr(qr, rhs, features, targets, fit);
   return fit;
 }
 
@@ -192,6 +213,32 @@ void AlphaSearchOptions::validate() const {
   }
 }
 
+namespace {
+
+// The log grid 10^(lo + step g), g = 0 .. n - 1, by std::pow (bit for bit the
+// grid of a per-candidate pow), computed once per thread and grid: a sweep
+// searches the same grid in every cell.
+const std::vector<double>& alpha_grid(double lo, double step, int n) {
+  struct Grid {
+    double lo = std::numeric_limits<double>::quiet_NaN();
+    double step = std::numeric_limits<double>::quiet_NaN();
+    int n = -1;
+    std::vector<double> values;
+  };
+  thread_local Grid grid;
+  if (!(grid.lo == lo && grid.step == step && grid.n == n)) {
+    grid.values.resize(static_cast<std::size_t>(n));
+    for (int g = 0; g < n; ++g)
+      grid.values[static_cast<std::size_t>(g)] = std::pow(10.0, lo + step * g);
+    grid.lo = lo;
+    grid.step = step;
+    grid.n = n;
+  }
+  return grid.values;
+}
+
+}  // namespace
+
 AlphaSearchResult select_alpha(const Eigen::MatrixXd& train_features,
                                const Eigen::MatrixXd& train_targets,
                                const Eigen::MatrixXd& test_features,
@@ -206,71 +253,114 @@ AlphaSearchResult select_alpha(const Eigen::MatrixXd& train_features,
   }
   if (test_features.cols() == 0) throw InputError("alpha search: needs at least one test sample");
   AlphaSearchResult best;
-  if (train_features.cols() == 0 || !train_features.allFinite() || !train_targets.allFinite() ||
-      !test_features.allFinite() || !test_targets.allFinite()) {
+  if (train_features.cols() == 0 || train_features.rows() == 0 || !train_features.allFinite() ||
+      !train_targets.allFinite() || !test_features.allFinite() || !test_targets.allFinite()) {
     best.fit = fit_ridge(train_features, train_targets, 0.0);
     best.test_rmse = std::numeric_limits<double>::quiet_NaN();
     return best;
   }
+  const Eigen::Index n = train_features.rows();
+  const Eigen::Index m = train_features.cols();
 
-  // O_train^T = U S V^T.
-  const Eigen::BDCSVD<Eigen::MatrixXd> svd(train_features.transpose(),
-                                           Eigen::ComputeThinU | Eigen::ComputeThinV);
-  const Eigen::VectorXd& s = svd.singularValues();
-  const Eigen::MatrixXd c = svd.matrixU().transpose() * train_targets.transpose();  // r x d
-  const Eigen::MatrixXd b = test_features.transpose() * svd.matrixV();              // M_te x r
-  const Eigen::MatrixXd yt = test_targets.transpose();
+  // The one factorisation: the rank-revealing QR of fit_ridge at alpha = 0,
+  // O_train^T P = Q R (its rank, kappa_1 and weights, bit for bit), then the
+  // SVD of the small factor, R P^T = U_r S V^T, so O_train^T = (Q U_r) S V^T.
+  ColPivQR qr(m, n);
+  factor_design(qr, train_features.transpose());
+  const Eigen::Index k = std::min(m, n);
+  Eigen::MatrixXd r_factor = qr.matrixQR().topRows(k);
+  for (Eigen::Index j = 0; j < k; ++j) r_factor.col(j).tail(k - j - 1).setZero();
+  const Eigen::MatrixXd rpt = r_factor * qr.colsPermutation().transpose();  // k x n
+  Eigen::MatrixXd qty = train_targets.transpose();                          // Q^T Y^T
+  qty.applyOnTheLeft(qr.householderQ().adjoint());
+  Eigen::VectorXd s;
+  Eigen::MatrixXd u_r;
+  Eigen::MatrixXd v;
+  if (k == n && n < 16) {
+    // Storage on the stack, up to 15 x 15: no allocation inside the SVD.
+    using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 15, 15>;
+    const Eigen::JacobiSVD<Small, Eigen::NoQRPreconditioner> svd(
+        Small(rpt), Eigen::ComputeFullU | Eigen::ComputeFullV);
+    s = svd.singularValues();
+    u_r = svd.matrixU();
+    v = svd.matrixV();
+  } else {
+    const Eigen::BDCSVD<Eigen::MatrixXd> svd(rpt, Eigen::ComputeThinU | Eigen::ComputeThinV);
+    s = svd.singularValues();
+    u_r = svd.matrixU();
+    v = svd.matrixV();
+  }
+  const Eigen::Index r = s.size();
+  const Eigen::MatrixXd c = u_r.transpose() * qty.topRows(k);  // U^T Y^T, r x d
+  const Eigen::MatrixXd b = test_features.transpose() * v;     // M_te x r
   const double count = static_cast<double>(test_targets.size());
   const double tiny =
-      s.size() > 0
-          ? s(0) * static_cast<double>(std::max(train_features.rows(), train_features.cols())) *
-                std::numeric_limits<double>::epsilon()
-          : 0.0;
-  const bool full_rank =
-      s.size() == train_features.rows() && (s.size() == 0 || s(s.size() - 1) > tiny);
-
-  // The residual b diag(filter) c - yt, stacked over outputs q, is
-  // bc filter - y with bc = [b diag(c(:,0)); b diag(c(:,1)); ...]: one
-  // matrix-vector product per candidate, without allocation.
-  const Eigen::Index m_te = b.rows();
-  const Eigen::Index d_out = c.cols();
-  Eigen::MatrixXd bc(m_te * d_out, s.size());
-  Eigen::VectorXd y_stacked(m_te * d_out);
-  for (Eigen::Index q = 0; q < d_out; ++q) {
-    bc.middleRows(q * m_te, m_te) = b * c.col(q).asDiagonal();
-    y_stacked.segment(q * m_te, m_te) = yt.col(q);
-  }
-  Eigen::VectorXd filter(s.size());
-  Eigen::VectorXd residual(m_te * d_out);
-  auto rmse_at = [&](double alpha) {
-    for (Eigen::Index i = 0; i < s.size(); ++i) {
+      r > 0 ? s(0) * static_cast<double>(std::max(n, m)) * std::numeric_limits<double>::epsilon()
+            : 0.0;
+  const bool full_rank = r == n && (r == 0 || s(r - 1) > tiny);
+  auto filter_at = [&](double alpha, Eigen::VectorXd& filter) {
+    for (Eigen::Index i = 0; i < r; ++i) {
       const double denom = s(i) * s(i) + alpha;
       filter(i) = (denom > 0.0 && s(i) > (alpha == 0.0 ? tiny : 0.0)) ? s(i) / denom : 0.0;
     }
-    residual.noalias() = bc * filter;
-    residual -= y_stacked;
-    return std::sqrt(residual.squaredNorm() / count);
+  };
+
+  // The test residual b diag(filter) c - Y_test^T, stacked over outputs q, is
+  // bc filter - y with bc = [b diag(c(:,0)); b diag(c(:,1)); ...]. With the
+  // Householder QR bc = Q_b R_b (once) and z = Q_b^T y,
+  //     |bc filter - y|^2 = |R_b filter - z_head|^2 + |z_tail|^2,
+  // so a candidate costs one triangular r x r product, without allocation.
+  const Eigen::Index m_te = b.rows();
+  const Eigen::Index d_out = c.cols();
+  Eigen::MatrixXd bc(m_te * d_out, r);
+  Eigen::VectorXd z(m_te * d_out);
+  for (Eigen::Index q = 0; q < d_out; ++q) {
+    bc.middleRows(q * m_te, m_te) = b * c.col(q).asDiagonal();
+    z.segment(q * m_te, m_te) = test_targets.row(q).transpose();
+  }
+  const Eigen::HouseholderQR<Eigen::MatrixXd> qr_b(bc);
+  z.applyOnTheLeft(qr_b.householderQ().adjoint());
+  const Eigen::Index k_b = std::min(bc.rows(), r);
+  const Eigen::MatrixXd& r_b = qr_b.matrixQR();
+  const double floor_sq = z.tail(bc.rows() - k_b).squaredNorm();
+  // No filter gets below the part of y outside the span of bc; every computed
+  // RMSE is >= floor_rmse (fl(e + f) >= f for e >= 0).
+  const double floor_rmse = std::sqrt(floor_sq / count);
+  Eigen::VectorXd filter(r);
+  auto rmse_at = [&](double alpha) {
+    filter_at(alpha, filter);
+    double e = 0.0;
+    for (Eigen::Index i = 0; i < k_b; ++i) {
+      double acc = -z(i);
+      for (Eigen::Index j = i; j < r; ++j) acc += r_b(i, j) * filter(j);
+      e += acc * acc;
+    }
+    return std::sqrt((e + floor_sq) / count);
   };
 
   double best_alpha = std::numeric_limits<double>::quiet_NaN();
   double best_rmse = std::numeric_limits<double>::infinity();
   auto consider = [&](double alpha) {
-    const double r = rmse_at(alpha);
-    if (r < best_rmse || (r == best_rmse && alpha < best_alpha)) {
-      best_rmse = r;
+    const double rm = rmse_at(alpha);
+    if (rm < best_rmse || (rm == best_rmse && alpha < best_alpha)) {
+      best_rmse = rm;
       best_alpha = alpha;
     }
-    return r;
+    return rm;
   };
   if (options.include_zero && full_rank) consider(0.0);
   const double lo = options.log10_alpha_min;
   const double hi = std::log10(options.alpha_max);
   const int n_grid = static_cast<int>(std::ceil((hi - lo) * options.points_per_decade - 1e-9)) + 1;
   const double step = (hi - lo) / (n_grid - 1);
+  const std::vector<double>& grid = alpha_grid(lo, step, n_grid);
   int best_index = -1;
-  for (int g = 0; g < n_grid; ++g) {
+  // Early exits that cannot change the answer: at the floor no larger alpha
+  // is better or wins a tie, so the rest of the grid is skipped (at alpha = 0
+  // also the refinement, which needs a grid improvement).
+  for (int g = 0; g < n_grid && best_rmse > floor_rmse; ++g) {
     const double before = best_rmse;
-    consider(std::pow(10.0, lo + step * g));
+    consider(grid[static_cast<std::size_t>(g)]);
     if (best_rmse < before) best_index = g;
   }
   if (best_index >= 0 && options.refine_iterations > 0) {
@@ -282,7 +372,9 @@ AlphaSearchResult select_alpha(const Eigen::MatrixXd& train_features,
     double t2 = a + kInvPhi * (d - a);
     double f1 = consider(std::pow(10.0, t1));
     double f2 = consider(std::pow(10.0, t2));
-    for (int it = 0; it < options.refine_iterations; ++it) {
+    // Once the bracket is one double (a == d) every further point is a, an
+    // alpha already tried: the answer cannot change.
+    for (int it = 0; it < options.refine_iterations && a < d; ++it) {
       if (f1 <= f2) {
         d = t2;
         t2 = t1;
@@ -299,7 +391,44 @@ AlphaSearchResult select_alpha(const Eigen::MatrixXd& train_features,
     }
   }
   best.alpha = best_alpha;
-  best.fit = fit_ridge(train_features, train_targets, best_alpha);
+  if (best_alpha == 0.0) {
+    // fit_ridge(train, 0) on the same QR.
+    best.fit.alpha = 0.0;
+    best.fit.samples = static_cast<int>(m);
+    finish_fit_from_qr(qr, train_targets.transpose(), train_features, train_targets, best.fit);
+  } else if (best_alpha > 0.0) {
+    // The ridge weights from the SVD, W^T = V diag(s / (s^2 + alpha)) U^T Y^T.
+    // The stacked design [O^T; sqrt(alpha) I] has the singular values
+    // sqrt(s_i^2 + alpha) (and sqrt(alpha) for the n - r missing ones): its
+    // rank by fit_ridge's threshold, and kappa_2 as the condition number.
+    RidgeFit& fit = best.fit;
+    fit.alpha = best_alpha;
+    fit.samples = static_cast<int>(m);
+    const double sigma_max = std::sqrt((r > 0 ? s(0) * s(0) : 0.0) + best_alpha);
+    const double sigma_min =
+        r == n ? std::sqrt(s(r - 1) * s(r - 1) + best_alpha) : std::sqrt(best_alpha);
+    const double threshold =
+        static_cast<double>(m + n) * std::numeric_limits<double>::epsilon() * sigma_max;
+    fit.rank = 0;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const double sigma = i < r ? std::sqrt(s(i) * s(i) + best_alpha) : std::sqrt(best_alpha);
+      fit.rank += sigma > threshold ? 1 : 0;
+    }
+    if (fit.rank < n) {
+      fit.condition_number = std::numeric_limits<double>::infinity();
+      fit.status = FitStatus::rank_deficient;
+      if (m >= n)
+        fit.relations = collinear_features(train_features, static_cast<int>(n) - fit.rank);
+    } else {
+      filter_at(best_alpha, filter);
+      fit.weights = (v * (filter.asDiagonal() * c)).transpose();
+      fit.condition_number = sigma_max / sigma_min;
+      fit.status = FitStatus::ok;
+      fit.train_rmse = prediction_rmse(fit.weights, train_features, train_targets);
+    }
+  } else {
+    best.fit = fit_ridge(train_features, train_targets, best_alpha);  // throws for NaN
+  }
   best.test_rmse = best.fit.ok() ? prediction_rmse(best.fit.weights, test_features, test_targets)
                                  : std::numeric_limits<double>::quiet_NaN();
   return best;

@@ -147,13 +147,26 @@ struct AlphaSearchResult {
 
 /// Selects alpha in [0, alpha_max] minimising the held-out RMSE.
 ///
-/// Search: the thin SVD O_train^T = U S V^T makes every candidate cheap,
-/// W(alpha)^T = V diag(s / (s^2 + alpha)) U^T Y^T. The candidates are alpha = 0
-/// (when the design has full rank), then a log grid 10^log10_alpha_min ...
-/// alpha_max with points_per_decade per decade. The best grid point is then
-/// refined by golden-section search in log10(alpha) between its neighbours.
-/// On exact ties the smallest alpha wins, so a flat RMSE gives the least
-/// regularised model. The returned fit is recomputed with fit_ridge().
+/// Search: one factorisation serves every candidate and the returned fit:
+/// the rank-revealing QR of fit_ridge at alpha = 0, O_train^T P = Q R, and
+/// the SVD of its small factor, R P^T = U_r S V^T, so that O_train^T =
+/// (Q U_r) S V^T and W(alpha)^T = V diag(s / (s^2 + alpha)) U^T Y^T. The test
+/// set is projected once (X_test^T V, then a QR of it scaled by U^T Y^T), so
+/// a candidate costs O(r^2). The candidates are alpha = 0 (when the design
+/// has full rank), then a log grid 10^log10_alpha_min ... alpha_max with
+/// points_per_decade per decade (computed once per thread and grid). The best
+/// grid point is then refined by golden-section search in log10(alpha)
+/// between its neighbours. On exact ties the smallest alpha wins, so a flat
+/// RMSE gives the least regularised model. Steps that cannot change the
+/// answer are skipped: the rest of the grid once the RMSE reaches its floor
+/// (the part of the test targets no filter reaches), and the refinement once
+/// its bracket is a single double.
+///
+/// The returned fit: at alpha = 0, fit_ridge's (the same QR, bit for bit); at
+/// alpha > 0 the weights from the SVD, the rank of the stacked design by
+/// fit_ridge's threshold on its singular values sqrt(s_i^2 + alpha), and as
+/// condition number its kappa_2 = sigma_max / sigma_min (fit_ridge reports
+/// kappa_1(R), within a factor n_features of it).
 [[nodiscard]] AlphaSearchResult select_alpha(const Eigen::MatrixXd& train_features,
                                              const Eigen::MatrixXd& train_targets,
                                              const Eigen::MatrixXd& test_features,
