@@ -8,7 +8,12 @@
 // "allocs/step" counter must read 0.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <cmath>
+#include <vector>
 #include "allocation_counter.hpp"
+
+#include "ngrc/core/ziggurat.hpp"
 #include "ngrc/ngrc.hpp"
 
 namespace {
@@ -155,6 +160,225 @@ void BM_SelectAlpha(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_SelectAlpha);
+
+}  // namespace
+
+// ---- Reference kernels (issue 9): the limit the library is measured against --
+// Hand-written fixed-size closed-loop steps of the paper's spec (Henon map,
+// O_X = c, x, y, x^2, x*y, y^2, SISO, Eq. 8), with the library's arithmetic
+// in the library's order. They are not used by ngrc; they say, in the same
+// run, how far the library's step is from what g++ -O3 reaches here.
+//  - BM_RefStepScalar: one trajectory, its state fed back.
+//  - BM_RefStepBatched/B: B independent trajectories in structure-of-arrays
+//    layout, each with its own weights and gain, so that the compiler
+//    vectorises across them; the time is per trajectory-step.
+// The /noise variants add two normal draws per step (sigma_d = 1e-3 on x and
+// y, Marsaglia polar from ngrc::Rng, one stream per trajectory).
+
+namespace {
+
+struct RefWeights {
+  double w[6];  // W_X on c, x, y, x^2, x*y, y^2
+  double pinv;  // W_u^+
+  double k;     // gain
+};
+
+RefWeights ref_weights(const ngrc::Model& model, double k) {
+  RefWeights r{};
+  for (int j = 0; j < 6; ++j) r.w[j] = model.weights()(0, 1 + j);
+  r.pinv = 1.0 / model.weights()(0, 0);
+  r.k = k;
+  return r;
+}
+
+constexpr double kA = 1.4, kB = 0.3;
+
+template <bool Noise>
+void BM_RefStepScalar(benchmark::State& state) {
+  const auto plant = ngrc::make_plant("henon");
+  const RefWeights r = ref_weights(paper_model(*plant), 0.9);
+  const Eigen::VectorXd p1 = ngrc::find_orbit(*plant, 1, 1).points.row(0).transpose();
+  const double y_des =
+      ngrc::DesiredTrajectory::fixed_point(*plant, ngrc::FeatureSpec{}, 2).row(0)[0];
+  double x = p1(0), y = p1(1);
+  ngrc::Rng rng(7);
+  long steps = 0;
+  for (auto _ : state) {
+    if (++steps % 1000 == 0) {
+      x = p1(0);
+      y = p1(1);
+    }
+    const double even = r.w[0] * 1.0 + r.w[2] * y + r.w[4] * (x * y);
+    const double odd = r.w[1] * x + r.w[3] * (x * x) + r.w[5] * (y * y);
+    const double f = even + odd;
+    const double u = r.pinv * (y_des - f + r.k * (x - y_des));
+    double nx = 1.0 - kA * x * x + y + u;
+    double ny = kB * x;
+    if constexpr (Noise) {
+      nx += rng.normal(1e-3);
+      ny += rng.normal(1e-3);
+    }
+    const bool ok = std::abs(nx) <= 1e3 && std::abs(ny) <= 1e3;
+    benchmark::DoNotOptimize(ok);
+    x = nx;
+    y = ny;
+  }
+  benchmark::DoNotOptimize(x);
+}
+BENCHMARK(BM_RefStepScalar<false>)->Name("BM_RefStepScalar");
+BENCHMARK(BM_RefStepScalar<true>)->Name("BM_RefStepScalar/noise");
+
+enum class RefNoise { none, polar, ziggurat };
+
+template <RefNoise Noise>
+void BM_RefStepBatched(benchmark::State& state) {
+  const auto plant = ngrc::make_plant("henon");
+  const ngrc::Model model = paper_model(*plant);
+  const auto n = static_cast<std::size_t>(state.range(0));
+  const Eigen::VectorXd p1 = ngrc::find_orbit(*plant, 1, 1).points.row(0).transpose();
+  const double y_des =
+      ngrc::DesiredTrajectory::fixed_point(*plant, ngrc::FeatureSpec{}, 2).row(0)[0];
+  // SoA: one array per quantity, one entry per trajectory; gains -0.9..0.9.
+  std::vector<double> w[6], pinv(n), k(n), x(n), y(n), sx(n, 1e-3), sy(n, 1e-3);
+  std::vector<unsigned char> alive(n, 1);
+  std::vector<ngrc::Rng> rng;
+  for (std::size_t l = 0; l < n; ++l) {
+    const RefWeights r = ref_weights(model, -0.9 + 1.8 * static_cast<double>(l % 19) / 18.0);
+    for (int j = 0; j < 6; ++j) w[j].push_back(r.w[j]);
+    pinv[l] = r.pinv;
+    k[l] = r.k;
+    x[l] = p1(0);
+    y[l] = p1(1);
+    rng.emplace_back(ngrc::derive_seed(7, {l}));
+  }
+  long steps = 0;
+  for (auto _ : state) {
+    if (++steps % 150 == 0) {
+      std::fill(x.begin(), x.end(), p1(0));
+      std::fill(y.begin(), y.end(), p1(1));
+    }
+    const double* w0 = w[0].data();
+    const double* w1 = w[1].data();
+    const double* w2 = w[2].data();
+    const double* w3 = w[3].data();
+    const double* w4 = w[4].data();
+    const double* w5 = w[5].data();
+    double* xs = x.data();
+    double* ys = y.data();
+    for (std::size_t l = 0; l < n; ++l) {
+      const double xi = xs[l], yi = ys[l];
+      const double even = w0[l] * 1.0 + w2[l] * yi + w4[l] * (xi * yi);
+      const double odd = w1[l] * xi + w3[l] * (xi * xi) + w5[l] * (yi * yi);
+      const double u = pinv[l] * (y_des - (even + odd) + k[l] * (xi - y_des));
+      const double nx = 1.0 - kA * xi * xi + yi + u;
+      const double ny = kB * xi;
+      xs[l] = nx;
+      ys[l] = ny;
+    }
+    if constexpr (Noise == RefNoise::polar) {
+      for (std::size_t l = 0; l < n; ++l) {
+        xs[l] += rng[l].normal(sx[l]);
+        ys[l] += rng[l].normal(sy[l]);
+      }
+    } else if constexpr (Noise == RefNoise::ziggurat) {
+      const auto& zig = ngrc::ZigguratNormal::instance();
+      for (std::size_t l = 0; l < n; ++l) {
+        xs[l] += sx[l] * zig(rng[l]);
+        ys[l] += sy[l] * zig(rng[l]);
+      }
+    }
+    for (std::size_t l = 0; l < n; ++l) {
+      alive[l] &= static_cast<unsigned char>(std::abs(xs[l]) <= 1e3 && std::abs(ys[l]) <= 1e3);
+    }
+    benchmark::DoNotOptimize(xs);
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<long>(n));
+  state.counters["ns/traj-step"] =
+      benchmark::Counter(static_cast<double>(state.iterations()) * static_cast<double>(n),
+                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_RefStepBatched<RefNoise::none>)->Name("BM_RefStepBatched")->Arg(256)->Arg(10500);
+BENCHMARK(BM_RefStepBatched<RefNoise::polar>)
+    ->Name("BM_RefStepBatched/noise")
+    ->Arg(256)
+    ->Arg(10500);
+BENCHMARK(BM_RefStepBatched<RefNoise::ziggurat>)
+    ->Name("BM_RefStepBatched/ziggurat")
+    ->Arg(256)
+    ->Arg(10500);
+
+// One standard normal: Rng::normal (Marsaglia polar, today's stream) against
+// the ziggurat (ziggurat.hpp), summed so that the draws depend on nothing.
+void BM_NormalPolar(benchmark::State& state) {
+  ngrc::Rng rng(1);
+  double sum = 0.0;
+  for (auto _ : state) sum += rng.normal();
+  benchmark::DoNotOptimize(sum);
+}
+BENCHMARK(BM_NormalPolar);
+
+void BM_NormalZiggurat(benchmark::State& state) {
+  ngrc::Rng rng(1);
+  const auto& zig = ngrc::ZigguratNormal::instance();
+  double sum = 0.0;
+  for (auto _ : state) sum += zig(rng);
+  benchmark::DoNotOptimize(sum);
+}
+BENCHMARK(BM_NormalZiggurat);
+
+// The library's batched closed loop (batch_closed_loop.hpp) on the paper's
+// spec: B trajectories P_U1 -> P_U2 of 150 steps with gains -0.9..0.9, run in
+// blocks of 256; the time is per trajectory-step. Arg 1: sigma_d = 1e-3.
+void BM_BatchClosedLoop(benchmark::State& state) {
+  const auto plant = ngrc::make_plant("henon");
+  const ngrc::Model model = paper_model(*plant);
+  const auto target = ngrc::DesiredTrajectory::fixed_point(*plant, model.spec(), 2);
+  const Eigen::VectorXd x0 = ngrc::find_orbit(*plant, 1, 1).points.row(0).transpose();
+  ngrc::ClosedLoopOptions options;
+  const ngrc::ControlMetrics metrics;
+  ngrc::BatchClosedLoop batch(*plant, model.spec(), options, metrics);
+  const int t = batch.add_target(target);
+  const std::size_t n = 10500;
+  const std::vector<double> sigma(2, state.range(0) == 0 ? 0.0 : 1e-3);
+  for (std::size_t l = 0; l < n; ++l) {
+    const double k = -0.9 + 1.8 * static_cast<double>(l % 19) / 18.0;
+    const ngrc::Controller c(model, Eigen::MatrixXd::Constant(1, 1, k));
+    batch.add(c, t, std::span(x0.data(), 2), sigma, ngrc::derive_seed(7, {l}));
+  }
+  for (auto _ : state) {
+    auto r = batch.run(256);
+    benchmark::DoNotOptimize(r.data());
+  }
+  state.counters["ns/traj-step"] = benchmark::Counter(
+      static_cast<double>(state.iterations()) * static_cast<double>(n) * options.steps,
+      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_BatchClosedLoop)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
+// ControlLoop with two normal draws per step, for comparison with the
+// /noise reference kernels (BM_ControlStep has no noise).
+void BM_ControlStepNoise(benchmark::State& state) {
+  const auto plant = ngrc::make_plant("henon");
+  const ngrc::Model model = paper_model(*plant);
+  ngrc::Controller controller(model, Eigen::MatrixXd::Constant(1, 1, 0.9));
+  const auto target = ngrc::DesiredTrajectory::fixed_point(*plant, model.spec(), 2);
+  const Eigen::VectorXd x0 = ngrc::find_orbit(*plant, 1, 1).points.row(0).transpose();
+  ngrc::ClosedLoopOptions options;
+  options.process_noise = {1e-3, 1e-3};
+  ngrc::ControlLoop loop(*plant, model, controller, target, std::span(x0.data(), 2), options);
+  long steps = 0;
+  for (auto _ : state) {
+    if (++steps % 1000 == 0) {
+      state.PauseTiming();
+      loop = ngrc::ControlLoop(*plant, model, controller, target, std::span(x0.data(), 2), options);
+      state.ResumeTiming();
+    }
+    benchmark::DoNotOptimize(loop.step());
+    benchmark::DoNotOptimize(loop.state().data());
+  }
+}
+BENCHMARK(BM_ControlStepNoise);
 
 }  // namespace
 

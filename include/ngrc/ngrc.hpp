@@ -4,6 +4,7 @@
 #pragma once
 
 #include "ngrc/core/actuator_limits.hpp"
+#include "ngrc/core/batch_closed_loop.hpp"
 #include "ngrc/core/closed_loop.hpp"
 #include "ngrc/core/closed_loop_io.hpp"
 #include "ngrc/core/controller.hpp"
