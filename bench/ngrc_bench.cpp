@@ -16,7 +16,6 @@
 
 #include "allocation_counter.hpp"
 
-#include "ngrc/core/ziggurat.hpp"
 #include "ngrc/ngrc.hpp"
 
 namespace {
@@ -210,7 +209,8 @@ BENCHMARK(BM_SelectAlpha);
 //    layout, each with its own weights and gain, so that the compiler
 //    vectorises across them; the time is per trajectory-step.
 // The /noise variants add two normal draws per step (sigma_d = 1e-3 on x and
-// y, Marsaglia polar from ngrc::Rng, one stream per trajectory).
+// y, Rng::normal (the ziggurat), one stream per trajectory). The normal
+// generator's own benchmarks are in rng_bench.cpp.
 
 namespace {
 
@@ -265,7 +265,7 @@ void BM_RefStepScalar(benchmark::State& state) {
 BENCHMARK(BM_RefStepScalar<false>)->Name("BM_RefStepScalar");
 BENCHMARK(BM_RefStepScalar<true>)->Name("BM_RefStepScalar/noise");
 
-enum class RefNoise { none, polar, ziggurat };
+enum class RefNoise { none, normal };
 
 template <RefNoise Noise>
 void BM_RefStepBatched(benchmark::State& state) {
@@ -312,16 +312,10 @@ void BM_RefStepBatched(benchmark::State& state) {
       xs[l] = nx;
       ys[l] = ny;
     }
-    if constexpr (Noise == RefNoise::polar) {
+    if constexpr (Noise == RefNoise::normal) {
       for (std::size_t l = 0; l < n; ++l) {
         xs[l] += rng[l].normal(sx[l]);
         ys[l] += rng[l].normal(sy[l]);
-      }
-    } else if constexpr (Noise == RefNoise::ziggurat) {
-      const auto& zig = ngrc::ZigguratNormal::instance();
-      for (std::size_t l = 0; l < n; ++l) {
-        xs[l] += sx[l] * zig(rng[l]);
-        ys[l] += sy[l] * zig(rng[l]);
       }
     }
     for (std::size_t l = 0; l < n; ++l) {
@@ -336,33 +330,10 @@ void BM_RefStepBatched(benchmark::State& state) {
                          benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 BENCHMARK(BM_RefStepBatched<RefNoise::none>)->Name("BM_RefStepBatched")->Arg(256)->Arg(10500);
-BENCHMARK(BM_RefStepBatched<RefNoise::polar>)
+BENCHMARK(BM_RefStepBatched<RefNoise::normal>)
     ->Name("BM_RefStepBatched/noise")
     ->Arg(256)
     ->Arg(10500);
-BENCHMARK(BM_RefStepBatched<RefNoise::ziggurat>)
-    ->Name("BM_RefStepBatched/ziggurat")
-    ->Arg(256)
-    ->Arg(10500);
-
-// One standard normal: Rng::normal (Marsaglia polar, today's stream) against
-// the ziggurat (ziggurat.hpp), summed so that the draws depend on nothing.
-void BM_NormalPolar(benchmark::State& state) {
-  ngrc::Rng rng(1);
-  double sum = 0.0;
-  for (auto _ : state) sum += rng.normal();
-  benchmark::DoNotOptimize(sum);
-}
-BENCHMARK(BM_NormalPolar);
-
-void BM_NormalZiggurat(benchmark::State& state) {
-  ngrc::Rng rng(1);
-  const auto& zig = ngrc::ZigguratNormal::instance();
-  double sum = 0.0;
-  for (auto _ : state) sum += zig(rng);
-  benchmark::DoNotOptimize(sum);
-}
-BENCHMARK(BM_NormalZiggurat);
 
 // The library's batched closed loop (batch_closed_loop.hpp) on the paper's
 // spec: B trajectories P_U1 -> P_U2 of 150 steps with gains -0.9..0.9, run in

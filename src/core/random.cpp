@@ -1,7 +1,5 @@
 #include "ngrc/core/random.hpp"
 
-#include <cmath>
-
 namespace ngrc {
 
 std::uint64_t splitmix64(std::uint64_t& state) noexcept {
@@ -21,50 +19,34 @@ std::uint64_t derive_seed(std::uint64_t seed, std::initializer_list<std::uint64_
   return out;
 }
 
-namespace {
-constexpr std::uint64_t rotl(std::uint64_t x, int k) noexcept {
-  return (x << static_cast<unsigned>(k)) | (x >> static_cast<unsigned>(64 - k));
-}
-}  // namespace
-
 Rng::Rng(std::uint64_t seed) noexcept {
   std::uint64_t state = seed;
   for (auto& word : s_) word = splitmix64(state);
 }
 
-std::uint64_t Rng::next() noexcept {
-  const std::uint64_t result = rotl(s_[1] * 5, 7) * 9;
-  const std::uint64_t t = s_[1] << 17U;
-  s_[2] ^= s_[0];
-  s_[3] ^= s_[1];
-  s_[1] ^= s_[2];
-  s_[0] ^= s_[3];
-  s_[2] ^= t;
-  s_[3] = rotl(s_[3], 45);
-  return result;
-}
-
-double Rng::uniform() noexcept {
-  return static_cast<double>(next() >> 11U) * 0x1.0p-53;
-}
-
-double Rng::normal() noexcept {
-  if (has_spare_) {
-    has_spare_ = false;
-    return spare_;
+double Rng::normal_rare(std::uint64_t b, double z) noexcept {
+  const ziggurat::Tables& t = ziggurat::kTables;
+  for (;;) {
+    const auto i = static_cast<int>(b & 127U);
+    if (i == 0) {
+      // The tail beyond r: r + a with a ~ Exp(r) accepted with probability
+      // exp(-a^2 / 2) (Marsaglia 1964). 1 - U lies in (0, 1], a normal number.
+      double a = 0.0;
+      double c = 0.0;
+      do {
+        a = -ziggurat::portable_log(1.0 - uniform()) / ziggurat::kR;
+        c = -ziggurat::portable_log(1.0 - uniform());
+      } while (2.0 * c < a * a);
+      return ziggurat::with_sign(ziggurat::kR + a, b);
+    }
+    // A wedge: the point (z, y) of the box lies under the curve.
+    const double y = t.f[i] + uniform() * (t.f[i + 1] - t.f[i]);
+    if (y < ziggurat::density(z)) return ziggurat::with_sign(z, b);
+    b = next();
+    const ziggurat::Layer& layer = t.layer[b & 127U];
+    z = static_cast<double>(b >> 11U) * layer.scale;
+    if (z < layer.bound) return ziggurat::with_sign(z, b);
   }
-  double v1 = 0.0;
-  double v2 = 0.0;
-  double s = 0.0;
-  do {
-    v1 = 2.0 * uniform() - 1.0;
-    v2 = 2.0 * uniform() - 1.0;
-    s = v1 * v1 + v2 * v2;
-  } while (s >= 1.0 || s == 0.0);
-  const double factor = std::sqrt(-2.0 * std::log(s) / s);
-  spare_ = v2 * factor;
-  has_spare_ = true;
-  return v1 * factor;
 }
 
 }  // namespace ngrc

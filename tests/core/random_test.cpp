@@ -1,7 +1,8 @@
 // Random numbers (random.hpp): the engines are written down so a seed gives
-// the same stream on every platform. Reference values below come from an
-// independent transcription of the published algorithms (Vigna's splitmix64.c
-// and xoshiro256starstar.c), not from this library.
+// the same stream on every platform. Reference values below come from
+// independent transcriptions of the published algorithms (Vigna's
+// splitmix64.c and xoshiro256starstar.c; for the normals
+// tests/core/random_reference.py), not from this library.
 #include "ngrc/core/random.hpp"
 
 #include <gtest/gtest.h>
@@ -91,35 +92,125 @@ TEST(Rng, UniformOnAnIntervalIsAffine) {
   }
 }
 
+TEST(Rng, NormalMatchesTheIndependentTranscription) {
+  // tests/core/random_reference.py transcribes splitmix64, xoshiro256**, the
+  // portable exp/log/sqrt, the tables and the ziggurat (random.hpp) in plain
+  // Python (IEEE doubles); these are the values it prints.
+  ngrc::Rng rng(1);
+  const double expected[] = {-0x1.07b7ec4aa8625p+0, -0x1.f07bc7c306524p-2, 0x1.4fb8e0a964d8dp+0,
+                             -0x1.7cfbe30a9c62bp-1, 0x1.0d3a071007519p-1,  0x1.2443ef9965330p-2,
+                             -0x1.22abb2b4e81aap-4, -0x1.966cf1bbd6cb0p-1, 0x1.bd57ff1afdca6p+0,
+                             -0x1.743742bb2ab2ep-1, -0x1.3759535858249p+0, -0x1.d610989d42cdcp+0};
+  for (double e : expected) EXPECT_EQ(rng.normal(), e);
+  // 10^5 draws of seed 5 enter a wedge 2728 times and the tail 57 times (as
+  // counted by the script): their sum, in order, pins those paths too.
+  ngrc::Rng more(5);
+  double sum = 0.0;
+  for (int k = 0; k < 100000; ++k) sum += more.normal();
+  EXPECT_EQ(sum, -0x1.1a2730ef9b944p+2);
+}
+
+TEST(Rng, NormalFastPathIsOneDrawOfTheLayer) {
+  // Steps 1-2 of random.hpp written out: layer, sign and uniform from one
+  // next(), accepted when u x_i < x_{i+1}.
+  const auto& t = ngrc::ziggurat::kTables;
+  int fast = 0;
+  for (std::uint64_t seed = 1; seed < 400; ++seed) {
+    ngrc::Rng a(seed);
+    ngrc::Rng b(seed);
+    const std::uint64_t bits = b.next();
+    const auto i = static_cast<int>(bits & 127U);
+    const double x = static_cast<double>(bits >> 11U) * 0x1.0p-53 * t.x[i];
+    if (!(x < t.x[i + 1])) continue;
+    ++fast;
+    EXPECT_EQ(a.normal(), ((bits >> 7U) & 1U) != 0 ? -x : x);
+    EXPECT_EQ(a.next(), b.next());  // one draw used, no more
+  }
+  EXPECT_GT(fast, 370);  // 97.2 % of draws take the fast path
+}
+
+// N(0, 1) on N draws: the sample mean has standard error 1/sqrt(N), the
+// sample variance sqrt(2/N), the third moment sqrt(15/N), the fourth
+// sqrt(96/N); a count with probability p is binomial, sd sqrt(N p (1 - p)).
+// Every bound is 5 standard errors (a false failure about once in 1.7
+// million runs per check; the seeds are fixed anyway).
 TEST(Rng, NormalHasStandardNormalMomentsAndTails) {
   ngrc::Rng rng(2024);
-  constexpr int kDraws = 200000;
-  double sum = 0.0;
-  double sum2 = 0.0;
-  double sum4 = 0.0;
-  int within1 = 0;
-  int within2 = 0;
-  for (int i = 0; i < kDraws; ++i) {
-    const double v = rng.normal();
-    ASSERT_TRUE(std::isfinite(v));
-    sum += v;
-    sum2 += v * v;
-    sum4 += v * v * v * v;
-    within1 += std::abs(v) < 1.0 ? 1 : 0;
-    within2 += std::abs(v) < 2.0 ? 1 : 0;
+  constexpr long kN = 3'000'000;
+  double m1 = 0.0, m2 = 0.0, m3 = 0.0, m4 = 0.0;
+  long beyond1 = 0, beyond2 = 0, beyond3 = 0, beyond4 = 0, beyond45 = 0, positive = 0, past_r = 0;
+  for (long k = 0; k < kN; ++k) {
+    const double x = rng.normal();
+    ASSERT_TRUE(std::isfinite(x));
+    m1 += x;
+    m2 += x * x;
+    m3 += x * x * x;
+    m4 += x * x * x * x;
+    const double a = std::abs(x);
+    beyond1 += a > 1.0 ? 1 : 0;
+    beyond2 += a > 2.0 ? 1 : 0;
+    beyond3 += a > 3.0 ? 1 : 0;
+    beyond4 += a > 4.0 ? 1 : 0;
+    beyond45 += a > 4.5 ? 1 : 0;
+    past_r += a > ngrc::ziggurat::kR ? 1 : 0;  // only the tail path gives these
+    positive += x > 0.0 ? 1 : 0;
   }
-  const double mean = sum / kDraws;
-  const double var = sum2 / kDraws - mean * mean;
-  // Standard errors: mean 1/sqrt(N); variance sqrt(2/N); fourth moment
-  // sqrt((105 - 9)/N). All 5-sigma bands.
-  EXPECT_NEAR(mean, 0.0, 5.0 / std::sqrt(kDraws));
-  EXPECT_NEAR(var, 1.0, 5.0 * std::sqrt(2.0 / kDraws));
-  EXPECT_NEAR(sum4 / kDraws, 3.0, 5.0 * std::sqrt(96.0 / kDraws));
-  // P(|Z| < 1) = erf(1/sqrt 2), P(|Z| < 2) = erf(sqrt 2); binomial bands.
-  const double p1 = std::erf(1.0 / std::sqrt(2.0));
-  const double p2 = std::erf(std::sqrt(2.0));
-  EXPECT_NEAR(within1 / static_cast<double>(kDraws), p1, 5.0 * std::sqrt(p1 * (1 - p1) / kDraws));
-  EXPECT_NEAR(within2 / static_cast<double>(kDraws), p2, 5.0 * std::sqrt(p2 * (1 - p2) / kDraws));
+  const double n = static_cast<double>(kN);
+  const double se = 1.0 / std::sqrt(n);
+  EXPECT_NEAR(m1 / n, 0.0, 5.0 * se);
+  EXPECT_NEAR(m2 / n, 1.0, 5.0 * std::sqrt(2.0) * se);
+  EXPECT_NEAR(m3 / n, 0.0, 5.0 * std::sqrt(15.0) * se);
+  EXPECT_NEAR(m4 / n, 3.0, 5.0 * std::sqrt(96.0) * se);
+  auto expect_count = [&](long count, double p) {
+    const double mean = n * p;
+    EXPECT_NEAR(static_cast<double>(count), mean, 5.0 * std::sqrt(mean * (1.0 - p))) << "p = " << p;
+  };
+  const auto tail = [](double t) { return std::erfc(t / std::sqrt(2.0)); };  // P(|Z| > t)
+  expect_count(beyond1, tail(1.0));
+  expect_count(beyond2, tail(2.0));
+  expect_count(beyond3, tail(3.0));
+  expect_count(beyond4, tail(4.0));
+  expect_count(beyond45, tail(4.5));
+  expect_count(past_r, tail(ngrc::ziggurat::kR));
+  expect_count(positive, 0.5);
+}
+
+TEST(Rng, NormalFillsEveryLayerWithItsNormalMass) {
+  // |Z| counted in the 128 intervals [x_{i+1}, x_i) of the ziggurat (i =
+  // 1..127, the wedges lie there) and the tail [r, inf): each must hold
+  // N P(x_{i+1} <= |Z| < x_i) = N (erfc(x_{i+1}/sqrt 2) - erfc(x_i/sqrt 2)).
+  // Each count within 5 sd, and chi^2 over the 128 bins (mean 127, sd
+  // sqrt(254)) within 5 sd: a wedge test that accepts wrongly moves its bin.
+  const auto& t = ngrc::ziggurat::kTables;
+  constexpr long kN = 2'000'000;
+  std::vector<long> bins(ngrc::ziggurat::kLayers, 0);  // bin 0: the tail
+  ngrc::Rng rng(99);
+  for (long k = 0; k < kN; ++k) {
+    const double a = std::abs(rng.normal());
+    // x_i decreases in i: the bin is the largest i with a < x_i (x_1 = r).
+    int lo = 1, hi = ngrc::ziggurat::kLayers;  // a < x_lo unless a >= r
+    if (a >= t.x[1]) {
+      ++bins[0];
+      continue;
+    }
+    while (hi - lo > 1) {  // invariant: a < x_lo, a >= x_hi
+      const int mid = (lo + hi) / 2;
+      (a < t.x[mid] ? lo : hi) = mid;
+    }
+    ++bins[static_cast<std::size_t>(lo)];
+  }
+  const double n = static_cast<double>(kN);
+  const auto tail = [](double x) { return std::erfc(x / std::sqrt(2.0)); };
+  double chi2 = 0.0;
+  for (int i = 0; i < ngrc::ziggurat::kLayers; ++i) {
+    const double p = i == 0 ? tail(t.x[1]) : tail(t.x[i + 1]) - tail(t.x[i]);
+    const double mean = n * p;
+    const double d = static_cast<double>(bins[static_cast<std::size_t>(i)]) - mean;
+    EXPECT_LT(std::abs(d), 5.0 * std::sqrt(mean * (1.0 - p))) << "interval " << i;
+    chi2 += d * d / mean;
+  }
+  const double dof = ngrc::ziggurat::kLayers - 1;
+  EXPECT_LT(std::abs(chi2 - dof), 5.0 * std::sqrt(2.0 * dof)) << "chi^2 " << chi2;
 }
 
 TEST(Rng, NormalWithSigmaScalesTheStandardVariate) {

@@ -1,72 +1,132 @@
-// A fast standard normal generator: the ziggurat method of Marsaglia & Tsang
-// (J. Stat. Softw. 5, 8, 2000) with 128 layers, in the double-precision form
-// of Doornik (2005, "An improved ziggurat method"), drawing from ngrc::Rng.
-// It is NOT used by the experiments (their streams are Rng::normal's polar
-// method); it is here to be measured, and to replace it once (issue 9).
+// The tables of the ziggurat method behind Rng::normal() (random.hpp), and
+// the elementary functions they are built from.
 //
-// The algorithm, written down so that a seed gives one stream:
-//  - Tables (built once): r = 3.442619855899, v = 9.91256303526217e-3,
-//    f(x) = exp(-x^2 / 2); x_0 = v / f(r), x_1 = r,
+// Ziggurat (Marsaglia & Tsang, J. Stat. Softw. 5(8), 2000), 128 layers, in
+// the double-precision form of Doornik (2005, "An improved ziggurat method
+// to generate normal random samples"):
+//  - f(x) = exp(-x^2 / 2), r = 3.442619855899, v = 9.91256303526217e-3 (the
+//    pair of Marsaglia & Tsang for 128 layers); x_0 = v / f(r), x_1 = r,
 //    x_{i+1} = sqrt(-2 log(v / x_i + f(x_i))) for i = 1..126, x_128 = 0.
-//    Layer i (0..127) is the box [0, x_i] x [f(x_i), f(x_{i+1})] (layer 0:
-//    the base strip with the tail beyond r), all of area v.
-//  - One draw b = rng.next(): layer i = b & 127, sign = bit 7 of b, and
-//    u = (b >> 11) 2^-53 in [0, 1). z = u x_i. If z < x_{i+1} (about 98.8 %
-//    of draws), return +-z.
-//  - Layer 0, z >= r (the tail, Marsaglia 1964): repeat a = -log(1 - U1) / r,
-//    c = -log(1 - U2) until 2c >= a^2, with U1, U2 = rng.uniform(); return
-//    +-(r + a).
-//  - Otherwise (a wedge): with U = rng.uniform(), accept +-z if
-//    f(x_i) + U (f(x_{i+1}) - f(x_i)) < f(z); else start again with a new b.
-// The tables and the rare paths use std::exp, std::log and std::sqrt, as the
-// polar method uses std::log and std::sqrt: a stream is reproducible on every
-// platform whose libm rounds these alike (glibc does on every target).
+//    Layer i (0..127) is the box [0, x_i] x [f(x_i), f(x_{i+1})], all of
+//    area v; layer 0 is the base strip [0, x_0] x [0, f(r)], i.e. the
+//    rectangle [0, r] x [0, f(r)] plus the tail beyond r (area v - r f(r)).
+//  - The generator itself (Rng::normal) is written down in random.hpp.
+//
+// Everything here is constexpr and uses only +, -, *, / (IEEE, correctly
+// rounded on every platform) and exact scaling by powers of two, so the
+// tables, and every number the generator derives from them, are the same
+// bits with any compiler and any libm. std::exp / std::log are not used: libms
+// differ in the last bit, and in the tail a last-bit difference of log would
+// be a different variate.
 #pragma once
 
+#include <bit>
 #include <cstdint>
 
-#include "ngrc/core/random.hpp"
+namespace ngrc::ziggurat {
 
-namespace ngrc {
+inline constexpr int kLayers = 128;
+inline constexpr double kR = 3.442619855899;
+inline constexpr double kV = 9.91256303526217e-3;
 
-class ZigguratNormal {
- public:
-  static constexpr int kLayers = 128;
-  static constexpr double kR = 3.442619855899;
-  static constexpr double kV = 9.91256303526217e-3;
+namespace detail {
+// ln 2 split as in fdlibm: kLn2Hi has 32 trailing zero bits, so k * kLn2Hi is
+// exact for |k| < 2^20, and kLn2Hi + kLn2Lo = ln 2 to 2^-84.
+inline constexpr double kLn2Hi = 0x1.62e42fee00000p-1;
+inline constexpr double kLn2Lo = 0x1.a39ef35793c76p-33;
+inline constexpr double kInvLn2 = 0x1.71547652b82fep0;
+inline constexpr double kSqrt2 = 0x1.6a09e667f3bcdp0;
 
-  /// N(0, 1) from `rng`.
-  double operator()(Rng& rng) const noexcept {
-    for (;;) {
-      const std::uint64_t b = rng.next();
-      const auto i = static_cast<int>(b & 127U);
-      const double u = static_cast<double>(b >> 11U) * 0x1.0p-53;
-      const double z = u * x_[i];
-      const bool negative = ((b >> 7U) & 1U) != 0;
-      if (z < x_[i + 1]) return negative ? -z : z;
-      const double accepted = slow(rng, i, z);
-      if (accepted >= 0.0) return negative ? -accepted : accepted;
-    }
-  }
+// 2^k for -1022 <= k <= 1023, exactly.
+constexpr double pow2(int k) noexcept {
+  return std::bit_cast<double>(static_cast<std::uint64_t>(k + 1023) << 52U);
+}
+}  // namespace detail
 
-  /// The shared tables (built on first use, thread-safe).
-  static const ZigguratNormal& instance();
-  /// x_i, i = 0..128 (see above).
-  [[nodiscard]] double x(int i) const { return x_[i]; }
-  /// f(x_i).
-  [[nodiscard]] double f(int i) const { return f_[i]; }
-
- private:
-  ZigguratNormal();
-  // The tail (layer 0) or a wedge: |value| >= 0 if accepted, -1 to redraw.
-  double slow(Rng& rng, int i, double z) const noexcept;
-  double x_[kLayers + 1];
-  double f_[kLayers + 1];
-};
-
-/// ZigguratNormal::instance()(rng).
-inline double normal_ziggurat(Rng& rng) noexcept {
-  return ZigguratNormal::instance()(rng);
+/// exp(x) for |x| <= 700, the same bits everywhere. x = k ln 2 + t with k the
+/// nearest integer to x / ln 2, |t| <= ln 2 / 2 (Cody-Waite, t = (x - k
+/// kLn2Hi) - k kLn2Lo); exp(t) by its Taylor polynomial to t^13 (the first
+/// omitted term is below 6e-18 exp(t)) in Horner form; times 2^k exactly.
+/// Accurate to about 1 ulp.
+constexpr double portable_exp(double x) noexcept {
+  const double kd = x * detail::kInvLn2;
+  const int k = static_cast<int>(kd < 0.0 ? kd - 0.5 : kd + 0.5);
+  const double t = (x - k * detail::kLn2Hi) - k * detail::kLn2Lo;
+  double c[14]{};  // c[n] = 1 / n!
+  c[0] = 1.0;
+  for (int n = 1; n < 14; ++n) c[n] = c[n - 1] / n;
+  double p = c[13];
+  for (int n = 12; n >= 0; --n) p = p * t + c[n];
+  return p * detail::pow2(k);
 }
 
-}  // namespace ngrc
+/// log(x) for a positive normal x, the same bits everywhere. x = 2^e m with
+/// m in (sqrt(2)/2, sqrt(2)]; log m = 2 atanh(s) = 2 s sum_n s^(2n) / (2n+1)
+/// with s = (m - 1) / (m + 1), |s| <= 0.1716, summed to s^20 (the first
+/// omitted term is below 1e-18); plus e ln 2 in two parts. m - 1 is exact
+/// (Sterbenz). Accurate to about 1 ulp.
+constexpr double portable_log(double x) noexcept {
+  const auto bits = std::bit_cast<std::uint64_t>(x);
+  int e = static_cast<int>(bits >> 52U) - 1023;
+  double m = std::bit_cast<double>((bits & 0x000fffffffffffffULL) | 0x3ff0000000000000ULL);
+  if (m > detail::kSqrt2) {
+    m *= 0.5;
+    ++e;
+  }
+  const double f = m - 1.0;
+  const double s = f / (2.0 + f);
+  const double w = s * s;
+  double p = 1.0 / 21.0;
+  for (int n = 9; n >= 0; --n) p = p * w + 1.0 / (2 * n + 1);
+  return e * detail::kLn2Hi + (e * detail::kLn2Lo + 2.0 * s * p);
+}
+
+/// sqrt(x) for a positive normal x by Newton's iteration from the halved
+/// exponent (relative error < 0.06, then 6 steps: < 1e-20 before rounding),
+/// for the tables only (std::sqrt is correctly rounded but not constexpr).
+constexpr double portable_sqrt(double x) noexcept {
+  double y = std::bit_cast<double>((std::bit_cast<std::uint64_t>(x) >> 1U) +
+                                   (static_cast<std::uint64_t>(1023) << 51U));
+  for (int n = 0; n < 6; ++n) y = 0.5 * (y + x / y);
+  return y;
+}
+
+/// The normal density without its constant, f(x) = exp(-x^2 / 2).
+constexpr double density(double x) noexcept {
+  return portable_exp(-0.5 * x * x);
+}
+
+/// What the fast path of layer i reads, side by side in one 16-byte entry:
+/// z = (b >> 11) * scale is accepted when z < bound.
+struct Layer {
+  double scale;  ///< x_i 2^-53 (exact: a power-of-two scaling)
+  double bound;  ///< x_{i+1}
+};
+
+struct Tables {
+  double x[kLayers + 1];  ///< x_0 .. x_128 (see above)
+  double f[kLayers + 1];  ///< f(x_i)
+  Layer layer[kLayers];   ///< {x_i 2^-53, x_{i+1}}
+};
+
+constexpr Tables make_tables() noexcept {
+  Tables t{};
+  t.x[0] = kV / density(kR);
+  t.x[1] = kR;
+  for (int i = 1; i < kLayers - 1; ++i)
+    t.x[i + 1] = portable_sqrt(-2.0 * portable_log(kV / t.x[i] + density(t.x[i])));
+  t.x[kLayers] = 0.0;
+  for (int i = 0; i <= kLayers; ++i) t.f[i] = density(t.x[i]);
+  for (int i = 0; i < kLayers; ++i) t.layer[i] = {t.x[i] * 0x1.0p-53, t.x[i + 1]};
+  return t;
+}
+
+/// The tables, built by the compiler.
+inline constexpr Tables kTables = make_tables();
+
+/// z >= 0 with the sign bit set when bit 7 of the draw b is.
+inline double with_sign(double z, std::uint64_t b) noexcept {
+  return std::bit_cast<double>(std::bit_cast<std::uint64_t>(z) | ((b & 0x80U) << 56U));
+}
+
+}  // namespace ngrc::ziggurat
