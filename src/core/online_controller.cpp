@@ -29,6 +29,7 @@ OnlineController::OnlineController(Controller controller, DesiredTrajectory targ
   y_.assign(outputs_.size(), 0.0);
   u_.assign(static_cast<std::size_t>(spec.control_dim), 0.0);
   previous_u_.assign(u_.size(), 0.0);
+  kernel_ = SmallControlKernel::make(controller_);
 }
 
 OnlineController::OnlineController(const Model& model, Eigen::MatrixXd gain,
@@ -46,13 +47,19 @@ void OnlineController::observe(std::span<const double> measurement) noexcept {
 
 void OnlineController::compute(std::span<const double> measurement, std::span<const double> y_des,
                                std::span<const double> y_des_next) noexcept {
-  observe(measurement);
-  history_.linear(lin_);
-  builder_.state_features(lin_, o_x_);
-  for (std::size_t q = 0; q < outputs_.size(); ++q) {
-    y_[q] = measurement[static_cast<std::size_t>(outputs_[q])];
+  if (kernel_) {
+    // One tap: the delay line is the measurement itself.
+    primed_ = true;
+    u_[0] = kernel_->control(measurement.data(), y_des[0], y_des_next[0]);
+  } else {
+    observe(measurement);
+    history_.linear(lin_);
+    builder_.state_features(lin_, o_x_);
+    for (std::size_t q = 0; q < outputs_.size(); ++q) {
+      y_[q] = measurement[static_cast<std::size_t>(outputs_[q])];
+    }
+    controller_.compute(o_x_, y_, y_des, y_des_next, u_);
   }
-  controller_.compute(o_x_, y_, y_des, y_des_next, u_);
   if (limited_) {
     // The rate limit needs u_{i-1}: none at the first step.
     const std::span<const double> previous =

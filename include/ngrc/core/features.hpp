@@ -134,6 +134,15 @@ class FeatureBuilder {
   /// state_feature_dim() entries.
   void state_features(std::span<const double> lin, std::span<double> out) const noexcept;
 
+  /// The monomials of O_nonlin in order: monomial m is the product of
+  /// lin[j] for j in monomial_factors(m).
+  [[nodiscard]] int monomial_count() const { return static_cast<int>(offset_.size()) - 1; }
+  [[nodiscard]] std::span<const int> monomial_factors(int m) const {
+    const auto first = static_cast<std::size_t>(offset_[static_cast<std::size_t>(m)]);
+    const auto last = static_cast<std::size_t>(offset_[static_cast<std::size_t>(m) + 1]);
+    return std::span<const int>(index_).subspan(first, last - first);
+  }
+
  private:
   FeatureSpec spec_;
   std::vector<Expression> terms_;  // compiled spec_.terms, slots = one tap of lin

@@ -24,11 +24,16 @@
 // state names (spec().state_names), and must be finite: the caller checks
 // that (ngrc serve does). step(), observe() and reset() never allocate.
 //
+// A single-delay quadratic model with one output and one control (the
+// paper's shape) runs on a fixed-size kernel (small_control_kernel.hpp) that
+// gives the general path's u bit for bit.
+//
 // The simulated closed loop (closed_loop.hpp, ControlLoop) runs on this class,
 // so simulation and hardware share one code path.
 #pragma once
 
 #include <Eigen/Core>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -37,6 +42,7 @@
 #include "ngrc/core/desired_trajectory.hpp"
 #include "ngrc/core/features.hpp"
 #include "ngrc/core/model.hpp"
+#include "ngrc/core/small_control_kernel.hpp"
 
 namespace ngrc {
 
@@ -101,6 +107,9 @@ class OnlineController {
   bool limited_ = false;     // limits_.active()
   FeatureBuilder builder_;
   ObservationHistory history_;
+  // The fixed-size path for small specs (small_control_kernel.hpp), bit for
+  // bit the general one; empty for every other spec.
+  std::optional<SmallControlKernel> kernel_;
   bool primed_ = false;  // the delay line holds at least one measurement
   long steps_ = 0;
   long saturated_ = 0;
