@@ -17,17 +17,6 @@ namespace ngrc {
 
 namespace {
 
-// One trajectory as added: what the block packing copies into lanes.
-struct Trajectory {
-  std::vector<double> w;      // d_out x n_x, W_X row-major
-  std::vector<double> gain;   // d_out x d_out, row-major
-  std::vector<double> pinv;   // d_u x d_out, row-major
-  std::vector<double> x0;     // d_s
-  std::vector<double> sigma;  // d_s (zeros: no noise)
-  std::uint64_t seed = 0;
-  int target = 0;
-};
-
 // The paper's shape, one pass over the lanes (see run_block).
 struct PaperLanes {
   const double* x;
@@ -95,9 +84,17 @@ struct BatchClosedLoop::Impl {
   bool henon = false;  // the SoA Henon step applies
   double a = 0.0, b = 0.0, g = 0.0;
   std::vector<DesiredTrajectory> targets;
-  std::vector<Trajectory> trajectories;
+  // The trajectories, slot-major in flat arrays (no allocation per slot):
+  // slot s has W_X (d_out x n_x, row-major) at slot_w[s * sw], K (d_out x d_out,
+  // row-major) at slot_gain[s * sg], W_u^+ (d_u x d_out, row-major) at
+  // slot_pinv[s * sp], x0 and sigma_d (d_s each; zeros: no noise) at s * d_s.
+  std::size_t sw = 0, sg = 0, sp = 0, sx = 0;
+  std::vector<double> slot_w, slot_gain, slot_pinv, slot_x0, slot_sigma;
+  std::vector<std::uint64_t> slot_seed;
+  std::vector<int> slot_target;
+  std::vector<unsigned char> slot_filled;
 
-  void run_block(std::size_t first, std::size_t nb, std::span<BatchRunSummary> out) const;
+  void run_block(std::span<const std::size_t> lanes, std::span<BatchRunSummary> out) const;
 };
 
 BatchClosedLoop::BatchClosedLoop(const Plant& plant, const FeatureSpec& spec,
@@ -142,6 +139,11 @@ BatchClosedLoop::BatchClosedLoop(const Plant& plant, const FeatureSpec& spec,
   if (static_cast<int>(m.mono_offset.size()) - 1 != spec.nonlinear_dim()) {
     throw std::logic_error("batch closed loop: monomial table does not match the spec");
   }
+  m.sw = static_cast<std::size_t>(spec.output_dim()) *
+         static_cast<std::size_t>(spec.state_feature_dim());
+  m.sg = static_cast<std::size_t>(spec.output_dim()) * static_cast<std::size_t>(spec.output_dim());
+  m.sp = static_cast<std::size_t>(spec.control_dim) * static_cast<std::size_t>(spec.output_dim());
+  m.sx = static_cast<std::size_t>(spec.state_dim);
   m.steps = options.steps;
   m.bound = std::min(options.divergence_bound, std::numeric_limits<double>::max());
   m.metrics = metrics;
@@ -160,7 +162,23 @@ BatchClosedLoop::BatchClosedLoop(BatchClosedLoop&&) noexcept = default;
 BatchClosedLoop& BatchClosedLoop::operator=(BatchClosedLoop&&) noexcept = default;
 
 std::size_t BatchClosedLoop::size() const {
-  return impl_->trajectories.size();
+  return impl_->slot_filled.size();
+}
+
+bool BatchClosedLoop::filled(std::size_t index) const {
+  return index < impl_->slot_filled.size() && impl_->slot_filled[index] != 0;
+}
+
+void BatchClosedLoop::resize(std::size_t slots) {
+  Impl& m = *impl_;
+  m.slot_w.resize(slots * m.sw, 0.0);
+  m.slot_gain.resize(slots * m.sg, 0.0);
+  m.slot_pinv.resize(slots * m.sp, 0.0);
+  m.slot_x0.resize(slots * m.sx, 0.0);
+  m.slot_sigma.resize(slots * m.sx, 0.0);
+  m.slot_seed.resize(slots, 0);
+  m.slot_target.resize(slots, 0);
+  m.slot_filled.resize(slots, 0);
 }
 
 int BatchClosedLoop::add_target(const DesiredTrajectory& target) {
@@ -176,8 +194,26 @@ int BatchClosedLoop::add_target(const DesiredTrajectory& target) {
 std::size_t BatchClosedLoop::add(const Controller& controller, int target,
                                  std::span<const double> x0, std::span<const double> process_noise,
                                  std::uint64_t seed) {
+  const std::size_t index = size();
+  resize(index + 1);
+  try {
+    set(index, controller, target, x0, process_noise, seed);
+  } catch (...) {
+    resize(index);
+    throw;
+  }
+  return index;
+}
+
+void BatchClosedLoop::set(std::size_t index, const Controller& controller, int target,
+                          std::span<const double> x0, std::span<const double> process_noise,
+                          std::uint64_t seed) {
   Impl& m = *impl_;
   const FeatureSpec& spec = m.spec;
+  if (index >= m.slot_filled.size()) {
+    throw InputError(
+        fmt::format("no slot {} (resize first; {} slots)", index, m.slot_filled.size()));
+  }
   if (!(controller.model().spec() == spec)) {
     throw InputError("the controller was built for a model with other features");
   }
@@ -199,43 +235,68 @@ std::size_t BatchClosedLoop::add(const Controller& controller, int target,
     if (!std::isfinite(s) || s < 0.0)
       throw InputError(fmt::format("noise sigma must be finite and >= 0, got {}", s));
   }
-  Trajectory t;
   const auto& w = controller.model().weights();
   const int du = spec.control_dim;
   const int nx = spec.state_feature_dim();
   const int d_out = spec.output_dim();
+  double* wp = m.slot_w.data() + index * m.sw;
   for (int r = 0; r < d_out; ++r) {
-    for (int j = 0; j < nx; ++j) t.w.push_back(w(r, du + j));
+    for (int j = 0; j < nx; ++j) *wp++ = w(r, du + j);
   }
+  double* gp = m.slot_gain.data() + index * m.sg;
   for (int r = 0; r < d_out; ++r) {
-    for (int c = 0; c < d_out; ++c) t.gain.push_back(controller.gain()(r, c));
+    for (int c = 0; c < d_out; ++c) *gp++ = controller.gain()(r, c);
   }
+  double* pp = m.slot_pinv.data() + index * m.sp;
   for (int k = 0; k < du; ++k) {
-    for (int r = 0; r < d_out; ++r) t.pinv.push_back(controller.control_pseudo_inverse()(k, r));
+    for (int r = 0; r < d_out; ++r) *pp++ = controller.control_pseudo_inverse()(k, r);
   }
-  t.x0.assign(x0.begin(), x0.end());
-  t.sigma.assign(static_cast<std::size_t>(ds), 0.0);
-  std::copy(process_noise.begin(), process_noise.end(), t.sigma.begin());
-  t.seed = seed;
-  t.target = target;
-  m.trajectories.push_back(std::move(t));
-  return m.trajectories.size() - 1;
+  std::copy(x0.begin(), x0.end(), m.slot_x0.begin() + static_cast<std::ptrdiff_t>(index * m.sx));
+  double* sp = m.slot_sigma.data() + index * m.sx;
+  std::fill(sp, sp + m.sx, 0.0);
+  std::copy(process_noise.begin(), process_noise.end(), sp);
+  m.slot_seed[index] = seed;
+  m.slot_target[index] = target;
+  m.slot_filled[index] = 1;
 }
 
 std::vector<BatchRunSummary> BatchClosedLoop::run(std::size_t block) const {
   if (block == 0) throw InputError("block must be >= 1");
-  std::vector<BatchRunSummary> out(impl_->trajectories.size());
-  for (std::size_t first = 0; first < out.size(); first += block) {
-    const std::size_t nb = std::min(block, out.size() - first);
-    impl_->run_block(first, nb, std::span(out).subspan(first, nb));
+  const Impl& m = *impl_;
+  std::vector<std::size_t> lanes;
+  for (std::size_t s = 0; s < m.slot_filled.size(); ++s) {
+    if (m.slot_filled[s] != 0) lanes.push_back(s);
+  }
+  std::vector<BatchRunSummary> out(m.slot_filled.size());
+  std::vector<BatchRunSummary> part(std::min(block, lanes.size()));
+  for (std::size_t first = 0; first < lanes.size(); first += block) {
+    const std::size_t nb = std::min(block, lanes.size() - first);
+    const auto these = std::span<const std::size_t>(lanes).subspan(first, nb);
+    m.run_block(these, std::span(part).first(nb));
+    for (std::size_t l = 0; l < nb; ++l) out[these[l]] = part[l];
   }
   return out;
+}
+
+void BatchClosedLoop::run_lanes(std::span<const std::size_t> lanes,
+                                std::span<BatchRunSummary> out) const {
+  const Impl& m = *impl_;
+  if (out.size() != lanes.size()) {
+    throw InputError(fmt::format("{} lanes but {} summaries", lanes.size(), out.size()));
+  }
+  for (std::size_t s : lanes) {
+    if (s >= m.slot_filled.size() || m.slot_filled[s] == 0) {
+      throw InputError(fmt::format("slot {} holds no trajectory", s));
+    }
+  }
+  if (lanes.empty()) return;
+  m.run_block(lanes, out);
 }
 
 // All arrays are lane-minor: element (row, lane) at row * nb + lane. Every
 // lane performs ControlLoop's operations in ControlLoop's order (see the
 // header); the loops over lanes are the ones the compiler vectorises.
-void BatchClosedLoop::Impl::run_block(std::size_t first, std::size_t nb,
+void BatchClosedLoop::Impl::run_block(std::span<const std::size_t> slot_ids,
                                       std::span<BatchRunSummary> out) const {
   const int ds = spec.state_dim;
   const int du = spec.control_dim;
@@ -247,7 +308,7 @@ void BatchClosedLoop::Impl::run_block(std::size_t first, std::size_t nb,
   const int length = spec.history_length();
   const int n_lin = spec.linear_dim();
   const bool increment = spec.increment;
-  const std::size_t n = nb;
+  const std::size_t n = slot_ids.size();
   auto rows = [n](std::size_t r) { return std::vector<double>(r * n, 0.0); };
 
   std::vector<double> w = rows(static_cast<std::size_t>(d_out * nx));
@@ -281,19 +342,19 @@ void BatchClosedLoop::Impl::run_block(std::size_t first, std::size_t nb,
       nexts(static_cast<std::size_t>(ds)), slots(n_obs);
   bool one_target = true;
   for (std::size_t l = 0; l < n; ++l) {
-    const Trajectory& t = trajectories[first + l];
-    for (std::size_t r = 0; r < t.w.size(); ++r) w[r * n + l] = t.w[r];
-    for (std::size_t r = 0; r < t.gain.size(); ++r) gain[r * n + l] = t.gain[r];
-    for (std::size_t r = 0; r < t.pinv.size(); ++r) pinv[r * n + l] = t.pinv[r];
+    const std::size_t sl = slot_ids[l];
+    for (std::size_t r = 0; r < sw; ++r) w[r * n + l] = slot_w[sl * sw + r];
+    for (std::size_t r = 0; r < sg; ++r) gain[r * n + l] = slot_gain[sl * sg + r];
+    for (std::size_t r = 0; r < sp; ++r) pinv[r * n + l] = slot_pinv[sl * sp + r];
     for (int k = 0; k < ds; ++k) {
       const auto kk = static_cast<std::size_t>(k);
-      x[kk * n + l] = x0[kk * n + l] = t.x0[kk];
-      sigma[kk * n + l] = t.sigma[kk];
-      if (t.sigma[kk] != 0.0) noisy[l] = 1;
+      x[kk * n + l] = x0[kk * n + l] = slot_x0[sl * sx + kk];
+      sigma[kk * n + l] = slot_sigma[sl * sx + kk];
+      if (sigma[kk * n + l] != 0.0) noisy[l] = 1;
     }
-    rng.emplace_back(t.seed);
-    tgt[l] = t.target;
-    one_target = one_target && t.target == trajectories[first].target;
+    rng.emplace_back(slot_seed[sl]);
+    tgt[l] = slot_target[sl];
+    one_target = one_target && slot_target[sl] == slot_target[slot_ids[0]];
   }
   const int rmse_begin = metrics.rmse_begin;
   const int rmse_end = metrics.rmse_end;
@@ -614,6 +675,7 @@ void BatchClosedLoop::Impl::run_block(std::size_t first, std::size_t nb,
   const double count = static_cast<double>(rmse_end - rmse_begin + 1) * static_cast<double>(d_out);
   for (std::size_t l = 0; l < n; ++l) {
     BatchRunSummary& s = out[l];
+    s = BatchRunSummary{};
     if (alive[l] == 0) {
       s.status = RunStatus::diverged;
       s.diverged_at = last[l] + 1;

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "ngrc/core/error.hpp"
+#include "ngrc/core/random.hpp"
 
 namespace ngrc {
 
@@ -176,38 +177,69 @@ FeatureSpec default_feature_spec(const Plant& plant) {
 }
 
 TrainResult train_model(const Plant& plant, const TrainOptions& options) {
+  Trainer trainer(plant, options);
+  trainer.train(options.seed);
+  return std::move(trainer.result());
+}
+
+namespace {
+
+const TrainOptions& checked(const Plant& plant, const TrainOptions& options) {
   options.validate(plant);
-  TrainResult result;
-  Rng rng(options.seed);
-  result.data = generate_training_data(plant, options.features, options.data, rng);
+  return options;
+}
+
+}  // namespace
+
+Trainer::Trainer(const Plant& plant, const TrainOptions& options)
+    : plant_(plant),
+      options_(checked(plant, options)),
+      // The spec's names are the plant's (FeatureFlags and
+      // default_feature_spec set them); a spec without them names the
+      // components as the plant does.
+      named_(options.features),
+      names_(options.features.feature_names(plant.state_names())),
+      plant_spec_(plant.spec()),
+      generator_(plant, options.features, options.data) {
+  named_.state_names = plant.state_names();
+}
+
+TrainResult& Trainer::train(std::uint64_t seed) {
+  TrainResult& result = result_;
+  // Everything but the data's storage starts afresh, as in a new TrainResult.
+  result.status = TrainStatus::ok;
+  result.model.reset();
+  result.fit = RidgeFit{};
+  result.test_rmse.reset();
+  result.train_nrmse.reset();
+  result.test_nrmse.reset();
+  result.collinear.clear();
+  result.warning.reset();
+  Rng rng(seed);
+  generator_.generate(rng, result.data);
   if (!result.data.complete) {
     result.status = TrainStatus::escaped;
     return result;
   }
-  // The spec's names are the plant's (FeatureFlags and default_feature_spec
-  // set them); a spec without them names the components as the plant does.
-  FeatureSpec named = options.features;
-  named.state_names = plant.state_names();
-  const FitSettings settings{named,
-                             options.alpha,
-                             options.auto_alpha,
-                             options.alpha_search,
-                             options.data.noise_sigma,
-                             options.data.train_points,
-                             options.nrmse_warning};
+  const FitSettings settings{named_,
+                             options_.alpha,
+                             options_.auto_alpha,
+                             options_.alpha_search,
+                             options_.data.noise_sigma,
+                             options_.data.train_points,
+                             options_.nrmse_warning};
   if (!fit_and_score(settings, result)) return result;
 
   TrainingInfo info;
-  info.plant = plant.spec();
-  info.seed = options.seed;
-  info.train_points = options.data.train_points;
-  info.test_points = options.data.test_points;
-  info.sigma_u = options.data.sigma_u;
-  info.noise_sigma = options.data.noise_sigma;
+  info.plant = plant_spec_;
+  info.seed = seed;
+  info.train_points = options_.data.train_points;
+  info.test_points = options_.data.test_points;
+  info.sigma_u = options_.data.sigma_u;
+  info.noise_sigma = options_.data.noise_sigma;
   info.restarts = result.data.restarts;
-  record_fit(result, options.auto_alpha, info);
-  result.model.emplace(options.features, result.fit.weights,
-                       options.features.feature_names(plant.state_names()), std::move(info));
+  record_fit(result, options_.auto_alpha, info);
+  result.model.emplace(options_.features, result.fit.weights, names_, std::move(info));
   return result;
 }
 

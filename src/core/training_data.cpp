@@ -106,17 +106,25 @@ Eigen::Index sample_count(const FeatureSpec& spec, const Eigen::MatrixXd& contro
   return std::max<Eigen::Index>(0, controls.rows() - (spec.history_length() - 1));
 }
 
+// Scratch of write_samples: the delay line and one state and O_lin.
+struct SampleScratch {
+  ObservationHistory& history;
+  std::vector<double>& row;  // d_s
+  std::vector<double>& lin;  // linear_dim
+};
+
 // Writes the samples of one trajectory into columns first, first + 1, ... of
-// `data`. The delay line is filled from this trajectory's first state, so no
-// tap reaches into another trajectory.
-void write_samples(const FeatureSpec& spec, const FeatureBuilder& builder,
+// the samples: column c < split of `head`, column c >= split of `tail` (at
+// c - split). The delay line is filled from this trajectory's first state, so
+// no tap reaches into another trajectory.
+void write_samples(const FeatureSpec& spec, const FeatureBuilder& builder, SampleScratch scratch,
                    const Eigen::MatrixXd& states, const Eigen::MatrixXd& controls,
-                   Eigen::Index first, Dataset& data) {
-  ObservationHistory history(spec);
+                   Eigen::Index first, Eigen::Index split, Dataset& head, Dataset& tail) {
+  ObservationHistory& history = scratch.history;
+  std::vector<double>& row = scratch.row;
+  std::vector<double>& lin = scratch.lin;
   const int warmup = spec.history_length() - 1;
   const Eigen::Index steps = controls.rows();
-  std::vector<double> row(static_cast<std::size_t>(spec.state_dim));
-  std::vector<double> lin(static_cast<std::size_t>(spec.linear_dim()));
   auto load_row = [&](Eigen::Index i) {
     for (int k = 0; k < spec.state_dim; ++k) row[static_cast<std::size_t>(k)] = states(i, k);
   };
@@ -128,7 +136,9 @@ void write_samples(const FeatureSpec& spec, const FeatureBuilder& builder,
       history.push(row);
     }
     if (i < warmup) continue;
-    const Eigen::Index col = first + i - warmup;
+    const Eigen::Index sample = first + i - warmup;
+    Dataset& data = sample < split ? head : tail;
+    const Eigen::Index col = sample < split ? sample : sample - split;
     for (int k = 0; k < spec.control_dim; ++k) data.features(k, col) = controls(i, k);
     history.linear(lin);
     builder.state_features(lin,
@@ -143,17 +153,34 @@ void write_samples(const FeatureSpec& spec, const FeatureBuilder& builder,
   }
 }
 
-// Row-major buffers of a growing segment, copied into a TrainingSegment.
-TrainingSegment make_segment(const std::vector<double>& states, const std::vector<double>& controls,
-                             int ds, int du, bool escaped) {
+// The same, all columns into `data`, with scratch of its own.
+void write_samples(const FeatureSpec& spec, const FeatureBuilder& builder,
+                   const Eigen::MatrixXd& states, const Eigen::MatrixXd& controls,
+                   Eigen::Index first, Dataset& data) {
+  ObservationHistory history(spec);
+  std::vector<double> row(static_cast<std::size_t>(spec.state_dim));
+  std::vector<double> lin(static_cast<std::size_t>(spec.linear_dim()));
+  write_samples(spec, builder, SampleScratch{history, row, lin}, states, controls, first,
+                data.features.cols(), data, data);
+}
+
+// Row-major buffers of a growing segment, copied into `segment` (its storage
+// reused when the shape is the same).
+void fill_segment(const std::vector<double>& states, const std::vector<double>& controls, int ds,
+                  int du, bool escaped, TrainingSegment& segment) {
   using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
   const auto rows = static_cast<Eigen::Index>(states.size()) / ds;
-  TrainingSegment segment;
+  segment.states.resize(rows, ds);
   segment.states = Eigen::Map<const RowMajor>(states.data(), rows, ds);
   segment.controls.resize(rows - 1, du);
   if (du > 0) segment.controls = Eigen::Map<const RowMajor>(controls.data(), rows - 1, du);
   segment.escaped = escaped;
-  return segment;
+}
+
+// Slot `used` of `segments` (appended if there is none yet), for reuse.
+TrainingSegment& segment_slot(std::vector<TrainingSegment>& segments, std::size_t used) {
+  if (used == segments.size()) segments.emplace_back();
+  return segments[used];
 }
 
 }  // namespace
@@ -209,6 +236,16 @@ Dataset dataset_from_segments(const FeatureSpec& spec,
 
 TrainingData generate_training_data(const Plant& plant, const FeatureSpec& spec,
                                     const TrainingDataOptions& options, Rng& rng) {
+  TrainingDataGenerator generator(plant, spec, options);
+  TrainingData out;
+  generator.generate(rng, out);
+  return out;
+}
+
+namespace {
+
+const FeatureSpec& checked(const Plant& plant, const FeatureSpec& spec,
+                           const TrainingDataOptions& options) {
   spec.validate();
   options.validate(plant, spec);
   if (spec.state_dim != plant.state_dim() || spec.control_dim != plant.control_dim()) {
@@ -216,55 +253,99 @@ TrainingData generate_training_data(const Plant& plant, const FeatureSpec& spec,
         "training: features are for state_dim {} and control_dim {}, plant '{}' has {} and {}",
         spec.state_dim, spec.control_dim, plant.name(), plant.state_dim(), plant.control_dim()));
   }
-  const Region region = options.region(plant);
+  return spec;
+}
+
+}  // namespace
+
+TrainingDataGenerator::TrainingDataGenerator(const Plant& plant, const FeatureSpec& spec,
+                                             const TrainingDataOptions& options)
+    : plant_(plant),
+      spec_(checked(plant, spec, options)),
+      options_(options),
+      region_(options.region(plant)),
+      builder_(spec),
+      history_(spec),
+      x_(static_cast<std::size_t>(plant.state_dim())),
+      next_(static_cast<std::size_t>(plant.state_dim())),
+      u_(static_cast<std::size_t>(plant.control_dim())),
+      row_(static_cast<std::size_t>(spec.state_dim)),
+      lin_(static_cast<std::size_t>(spec.linear_dim())) {}
+
+bool TrainingDataGenerator::step(Rng& rng) {
+  for (auto& v : u_) v = rng.normal(options_.sigma_u);
+  advance(plant_, x_, u_, options_.noise_sigma, rng, next_);
+  bool escaped = false;
+  for (double v : next_) {
+    if (!std::isfinite(v) || std::abs(v) > options_.escape_bound) escaped = true;
+  }
+  if (options_.escape == EscapeTest::region) escaped = escaped || !region_.contains(next_);
+  return escaped;
+}
+
+void TrainingDataGenerator::write_datasets(std::size_t used, TrainingData& out) {
+  // The first M_train samples are the training set, the next M_test the test
+  // set, each written in place (one copy of the design).
+  const Eigen::Index n_total = spec_.total_dim();
+  const Eigen::Index d_out = spec_.output_dim();
+  const Eigen::Index train = options_.train_points;
+  out.train.features.resize(n_total, train);
+  out.train.targets.resize(d_out, train);
+  out.test.features.resize(n_total, options_.test_points);
+  out.test.targets.resize(d_out, options_.test_points);
+  Eigen::Index first = 0;
+  for (std::size_t s = 0; s < used; ++s) {
+    const TrainingSegment& seg = out.segments[s];
+    write_samples(spec_, builder_, SampleScratch{history_, row_, lin_}, seg.states, seg.controls,
+                  first, train, out.train, out.test);
+    first += sample_count(spec_, seg.controls);
+  }
+}
+
+void TrainingDataGenerator::generate(Rng& rng, TrainingData& out) {
   // Eigen::Index (64-bit) throughout: the counts are capped (validate) but
   // their sum with the delay warm-up exceeds int for the largest values.
-  const Eigen::Index warmup = spec.history_length() - 1;
-  const Eigen::Index total = static_cast<Eigen::Index>(options.train_points) + options.test_points;
-  const int ds = plant.state_dim();
-  const int du = plant.control_dim();
+  const Eigen::Index warmup = spec_.history_length() - 1;
+  const Eigen::Index total =
+      static_cast<Eigen::Index>(options_.train_points) + options_.test_points;
+  const int ds = plant_.state_dim();
+  const int du = plant_.control_dim();
 
-  TrainingData out;
+  out.restarts = 0;
+  out.complete = false;
   out.warmup = static_cast<int>(warmup);
-  std::vector<double> x(static_cast<std::size_t>(ds));
-  std::vector<double> next(static_cast<std::size_t>(ds));
-  std::vector<double> u(static_cast<std::size_t>(du));
-  // One step from x: draws u and the noise, and tells whether `next` escaped.
-  const auto step = [&] {
-    for (auto& v : u) v = rng.normal(options.sigma_u);
-    advance(plant, x, u, options.noise_sigma, rng, next);
-    bool escaped = false;
-    for (double v : next) {
-      if (!std::isfinite(v) || std::abs(v) > options.escape_bound) escaped = true;
-    }
-    if (options.escape == EscapeTest::region) escaped = escaped || !region.contains(next);
-    return escaped;
+  // An incomplete dataset has no samples (and, for discard, no segment).
+  auto give_up = [&](std::size_t used) {
+    out.segments.resize(used);
+    out.train = Dataset{};
+    out.test = Dataset{};
   };
-
-  if (options.on_escape == EscapeAction::discard) {
+  std::size_t used = 0;
+  if (options_.on_escape == EscapeAction::discard) {
     // The paper's rule: one trajectory of the full length, restarted whole
     // on every escape.
     const Eigen::Index steps = warmup + total;
-    TrainingSegment kept;
+    TrainingSegment& kept = segment_slot(out.segments, 0);
     kept.states.resize(steps + 1, ds);
     kept.controls.resize(steps, du);
+    kept.escaped = false;
     for (;;) {
-      region.sample(rng, x);
+      region_.sample(rng, x_);
       bool escaped = false;
-      for (int k = 0; k < ds; ++k) kept.states(0, k) = x[static_cast<std::size_t>(k)];
+      for (int k = 0; k < ds; ++k) kept.states(0, k) = x_[static_cast<std::size_t>(k)];
       for (Eigen::Index i = 0; i < steps && !escaped; ++i) {
-        escaped = step();
-        for (int k = 0; k < du; ++k) kept.controls(i, k) = u[static_cast<std::size_t>(k)];
-        for (int k = 0; k < ds; ++k) kept.states(i + 1, k) = next[static_cast<std::size_t>(k)];
-        x.swap(next);
+        escaped = step(rng);
+        for (int k = 0; k < du; ++k) kept.controls(i, k) = u_[static_cast<std::size_t>(k)];
+        for (int k = 0; k < ds; ++k) kept.states(i + 1, k) = next_[static_cast<std::size_t>(k)];
+        x_.swap(next_);
       }
       if (!escaped) break;
-      if (++out.restarts > options.max_restarts) {
-        out.complete = false;
-        return out;
+      if (++out.restarts > options_.max_restarts) {
+        give_up(0);
+        return;
       }
     }
-    out.segments.push_back(std::move(kept));
+    used = 1;
   } else {
     // Segments: an escape ends the current one (the escaped state is not
     // kept) and the next starts from a new initial condition. Each segment
@@ -272,43 +353,37 @@ TrainingData generate_training_data(const Plant& plant, const FeatureSpec& spec,
     // ends exactly at M_train + M_test samples.
     Eigen::Index collected = 0;
     int fruitless = 0;
-    std::vector<double> seg_states;
-    std::vector<double> seg_controls;
     while (collected < total) {
-      region.sample(rng, x);
-      seg_states.assign(x.begin(), x.end());
-      seg_controls.clear();
+      region_.sample(rng, x_);
+      seg_states_.assign(x_.begin(), x_.end());
+      seg_controls_.clear();
       const Eigen::Index needed = warmup + (total - collected);
       Eigen::Index steps = 0;
       bool escaped = false;
       while (steps < needed) {
-        escaped = step();
+        escaped = step(rng);
         if (escaped) break;
-        seg_controls.insert(seg_controls.end(), u.begin(), u.end());
-        seg_states.insert(seg_states.end(), next.begin(), next.end());
+        seg_controls_.insert(seg_controls_.end(), u_.begin(), u_.end());
+        seg_states_.insert(seg_states_.end(), next_.begin(), next_.end());
         ++steps;
-        x.swap(next);
+        x_.swap(next_);
       }
       const Eigen::Index samples = std::max<Eigen::Index>(0, steps - warmup);
-      out.segments.push_back(make_segment(seg_states, seg_controls, ds, du, escaped));
+      fill_segment(seg_states_, seg_controls_, ds, du, escaped, segment_slot(out.segments, used));
+      ++used;
       collected += samples;
       if (escaped) {
         ++out.restarts;
-        if (samples == 0 && ++fruitless > options.max_restarts) {
-          out.complete = false;
-          return out;
+        if (samples == 0 && ++fruitless > options_.max_restarts) {
+          give_up(used);
+          return;
         }
       }
     }
   }
+  out.segments.resize(used);
   out.complete = true;
-  // The training samples keep the dataset's storage (shrunk in place), so a
-  // large design is held once.
-  Dataset all = dataset_from_segments(spec, out.segments);
-  out.test.features = all.features.rightCols(options.test_points);
-  out.test.targets = all.targets.rightCols(options.test_points);
-  split_off_training(all, options.train_points, out.train);
-  return out;
+  write_datasets(used, out);
 }
 
 }  // namespace ngrc

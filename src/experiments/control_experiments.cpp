@@ -5,6 +5,20 @@
 #include <cmath>
 #include <limits>
 
+#include <oneapi/tbb/blocked_range.h>
+#include <oneapi/tbb/enumerable_thread_specific.h>
+#include <oneapi/tbb/info.h>
+#include <oneapi/tbb/parallel_for.h>
+#include <oneapi/tbb/task_arena.h>
+#include <algorithm>
+#include <atomic>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <span>
+#include <vector>
+
+#include "ngrc/core/batch_closed_loop.hpp"
 #include "ngrc/core/controller.hpp"
 #include "ngrc/core/error.hpp"
 #include "ngrc/core/io.hpp"
@@ -60,59 +74,153 @@ struct SweepTrial {
   TrainStatus training = TrainStatus::ok;
 };
 
+// Runs the filled slots of `batch` (slot = index of the trial in `trials`),
+// `block` at a time, the blocks in parallel (lanes are independent, so the
+// result depends on neither). Progress continues from `cells` (the
+// trainings) to 2 x cells; a trial without a run counts as run.
+RunOutcome run_batch(const BatchClosedLoop& batch, std::size_t block, const MonteCarloOptions& mc,
+                     std::size_t cells, std::vector<SweepTrial>& trials) {
+  std::vector<std::size_t> lanes;
+  lanes.reserve(cells);
+  for (std::size_t s = 0; s < cells; ++s) {
+    if (batch.filled(s)) lanes.push_back(s);
+  }
+  std::vector<BatchRunSummary> summaries(lanes.size());
+  const std::size_t blocks = (lanes.size() + block - 1) / block;
+  std::size_t done = cells + (cells - lanes.size());  // under progress_mutex
+  std::atomic<std::size_t> skipped{0};
+  std::mutex progress_mutex;
+  const std::size_t total = 2 * cells;
+  auto run_one = [&](std::size_t b) {
+    if (mc.cancel != nullptr && mc.cancel->load(std::memory_order_relaxed)) {
+      skipped.fetch_add(1, std::memory_order_relaxed);
+      return;
+    }
+    const std::size_t first = b * block;
+    const std::size_t nb = std::min(block, lanes.size() - first);
+    batch.run_lanes(std::span<const std::size_t>(lanes).subspan(first, nb),
+                    std::span(summaries).subspan(first, nb));
+    // Counted under the lock, so that the reports rise.
+    const std::lock_guard lock(progress_mutex);
+    done += nb;
+    if (mc.progress) mc.progress(done, total);
+  };
+  const int threads = mc.threads > 0 ? mc.threads : std::max(1, tbb::info::default_concurrency());
+  if (threads == 1 || blocks <= 1) {
+    for (std::size_t b = 0; b < blocks; ++b) run_one(b);
+  } else {
+    tbb::task_arena arena(threads);
+    arena.execute([&] {
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks, 1),
+                        [&](const tbb::blocked_range<std::size_t>& range) {
+                          for (std::size_t b = range.begin(); b != range.end(); ++b) run_one(b);
+                        });
+    });
+  }
+  if (skipped.load() > 0) return RunOutcome::cancelled;
+  if (lanes.size() == 0 && mc.progress) mc.progress(total, total);
+  // A run that diverged inside the window has no RMSE: a failure.
+  for (std::size_t l = 0; l < lanes.size(); ++l) {
+    if (summaries[l].rmse) trials[lanes[l]].rmse = *summaries[l].rmse;
+  }
+  return RunOutcome::completed;
+}
+
 }  // namespace
 
-NoiseSweepResult run_noise_sweep(const NoiseSweepConfig& config, const MonteCarloOptions& mc_in) {
+NoiseSweepResult run_noise_sweep(const NoiseSweepConfig& config, const MonteCarloOptions& mc_in,
+                                 const NoiseSweepEngine& engine) {
   config.validate();
+  mc_in.validate();
+  if (engine.block == 0) throw InputError("noise sweep: the batch block must be >= 1");
   const auto plant = config.plant.make();
   const FeatureSpec spec = resolve_features(config.features, *plant);
   const DesiredTrajectory target = parse_target(config.target, *plant, spec, key_only("target"));
   const Eigen::VectorXd x0 = parse_state(config.start, *plant, key_only("start"));
+  const std::span<const double> start(x0.data(), static_cast<std::size_t>(x0.size()));
   const std::vector<double> gains = config.gains();
   const std::size_t n_k = gains.size();
   const std::size_t grid = config.sigmas.size() * n_k;
+  const auto trials = static_cast<std::size_t>(config.trials);
+  const std::size_t cells = grid * trials;
   const int ds = plant->state_dim();
   const int d_out = spec.output_dim();
   const ControlMetrics& metrics = config.metrics;
+  // sigma_d on every state component, per noise level.
+  std::vector<std::vector<double>> noise;
+  for (double sigma : config.sigmas) noise.emplace_back(static_cast<std::size_t>(ds), sigma);
+  ClosedLoopOptions loop;
+  loop.steps = config.steps;
+  loop.divergence_bound = config.divergence_bound;
+
+  // The batch runs every trial's loop after all are trained. It refuses what
+  // it cannot do (actuator limits, a warm-up history: the sweep asks for
+  // neither) and options run_closed_loop would refuse; then each trial runs
+  // run_closed_loop, which fails the same way it always did.
+  std::optional<BatchClosedLoop> batch;
+  int target_id = 0;
+  if (engine.batched) {
+    try {
+      batch.emplace(*plant, spec, loop, metrics);
+      target_id = batch->add_target(target);
+      batch->resize(cells);
+    } catch (const InputError&) {
+      batch.reset();
+    }
+  }
 
   MonteCarloOptions mc = mc_in;
   mc.seed = config.seed;
   mc.experiment = config.seed_stream;
-  auto table = monte_carlo(
-      grid, static_cast<std::size_t>(config.trials), mc,
-      [&](std::size_t g, std::size_t, std::uint64_t seed) {
-        SweepTrial trial;
-        const double sigma = config.sigmas[g / n_k];
-        const double k = gains[g % n_k];
-        const TrainResult trained =
-            train_model(*plant, config.training.options(spec, derive_seed(seed, {0})));
-        trial.training = trained.status;
-        if (!trained.ok()) return trial;
-        std::optional<Model> perturbed;
-        const Model* model = &*trained.model;
-        if (config.model_error > 0.0 && sigma > 0.0) {
-          Rng rng(derive_seed(seed, {2}));
-          perturbed.emplace(
-              model->perturbed(config.model_error * sigma, rng, config.perturb_control_weights));
-          model = &*perturbed;
-        }
-        ClosedLoopOptions options;
-        options.steps = config.steps;
-        options.process_noise.assign(static_cast<std::size_t>(ds), sigma);
-        options.divergence_bound = config.divergence_bound;
-        options.seed = derive_seed(seed, {1});
-        try {
-          const Controller controller(*model, k * Eigen::MatrixXd::Identity(d_out, d_out));
-          const ClosedLoopResult run =
-              run_closed_loop(*plant, *model, controller, target,
-                              std::span<const double>(x0.data(), x0.size()), options);
-          // A run that diverged inside the window has no RMSE: a failure.
-          if (const auto rmse = run.rmse(metrics)) trial.rmse = *rmse;
-        } catch (const InputError&) {
-          // A perturbed W_u too small to act through: the run fails.
-        }
+  // Progress over 2 x cells: the trainings (with the per-cell loop, the runs
+  // too), then the batch's runs.
+  if (mc_in.progress) {
+    const bool both = !batch.has_value();
+    mc.progress = [&mc_in, both](std::size_t done, std::size_t total) {
+      mc_in.progress(both ? 2 * done : done, 2 * total);
+    };
+  }
+  // One Trainer per thread: the spec checks, feature builder, names and
+  // buffers are made once per thread, not once per trial.
+  const TrainOptions train_options = config.training.options(spec, 0);
+  tbb::enumerable_thread_specific<std::unique_ptr<Trainer>> trainers;
+  auto table = monte_carlo(grid, trials, mc, [&](std::size_t g, std::size_t t, std::uint64_t seed) {
+    SweepTrial trial;
+    const std::size_t level = g / n_k;
+    const double sigma = config.sigmas[level];
+    const double k = gains[g % n_k];
+    std::unique_ptr<Trainer>& trainer = trainers.local();
+    if (!trainer) trainer = std::make_unique<Trainer>(*plant, train_options);
+    TrainResult& trained = trainer->train(derive_seed(seed, {0}));
+    trial.training = trained.status;
+    if (!trained.ok()) return trial;
+    Model model = std::move(*trained.model);
+    if (config.model_error > 0.0 && sigma > 0.0) {
+      Rng rng(derive_seed(seed, {2}));
+      model = model.perturbed(config.model_error * sigma, rng, config.perturb_control_weights);
+    }
+    try {
+      const Controller controller(std::move(model), k * Eigen::MatrixXd::Identity(d_out, d_out));
+      if (batch) {
+        batch->set(g * trials + t, controller, target_id, start, noise[level],
+                   derive_seed(seed, {1}));
         return trial;
-      });
+      }
+      ClosedLoopOptions options = loop;
+      options.process_noise = noise[level];
+      options.seed = derive_seed(seed, {1});
+      const ClosedLoopResult run =
+          run_closed_loop(*plant, controller.model(), controller, target, start, options);
+      // A run that diverged inside the window has no RMSE: a failure.
+      if (const auto rmse = run.rmse(metrics)) trial.rmse = *rmse;
+    } catch (const InputError&) {
+      // A perturbed W_u too small to act through: the run fails.
+    }
+    return trial;
+  });
+  if (batch && table.outcome == RunOutcome::completed) {
+    table.outcome = run_batch(*batch, engine.block, mc_in, cells, table.results);
+  }
 
   NoiseSweepResult result;
   result.gains = gains;

@@ -14,7 +14,10 @@
 // block size, nor on which other trajectories share the batch.
 //
 // The run is in blocks of `block` trajectories (all steps of one block, then
-// the next), so that a block's state stays in the cache. Per trajectory only
+// the next), so that a block's state stays in the cache; blocks are
+// independent, so a caller may run them on several threads (run_lanes).
+// Slots can be made first and filled concurrently (resize, set), e.g. by the
+// trials of a Monte-Carlo run that train the models. Per trajectory only
 // what ControlMetrics needs is kept: the RMSE over the window, the settling
 // iteration and the divergence iteration; nothing is recorded.
 //
@@ -70,11 +73,29 @@ class BatchClosedLoop {
   std::size_t add(const Controller& controller, int target, std::span<const double> x0,
                   std::span<const double> process_noise, std::uint64_t seed);
 
+  /// Makes `slots` trajectory slots; new ones are empty (not run) until set().
+  void resize(std::size_t slots);
+
+  /// Fills slot `index` (< size()) as add() would. Writes only that slot's
+  /// storage, so threads may set distinct slots concurrently (no resize,
+  /// add or add_target meanwhile). Throws InputError (the slot stays as it
+  /// was).
+  void set(std::size_t index, const Controller& controller, int target, std::span<const double> x0,
+           std::span<const double> process_noise, std::uint64_t seed);
+
+  /// Whether slot `index` holds a trajectory.
+  [[nodiscard]] bool filled(std::size_t index) const;
+
+  /// Slots, empty or not.
   [[nodiscard]] std::size_t size() const;
 
-  /// Runs every trajectory, `block` at a time (>= 1); summaries in the order
-  /// of add().
+  /// Runs every filled slot, `block` at a time (>= 1); summaries indexed by
+  /// slot (an empty slot's summary is default-constructed).
   [[nodiscard]] std::vector<BatchRunSummary> run(std::size_t block = 256) const;
+
+  /// Runs the filled slots `lanes` as one block: out[l] is the summary of
+  /// slot lanes[l]. Const and thread-safe: blocks may run concurrently.
+  void run_lanes(std::span<const std::size_t> lanes, std::span<BatchRunSummary> out) const;
 
  private:
   struct Impl;

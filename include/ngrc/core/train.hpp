@@ -99,6 +99,33 @@ struct TrainResult {
 
 [[nodiscard]] TrainResult train_model(const Plant& plant, const TrainOptions& options);
 
+/// train_model for many seeds with one set of options (the cells and trials
+/// of a sweep): the checks, the feature builder, the feature names and the
+/// plant's description are made once, and each model is trained in the
+/// buffers of the previous one (TrainingDataGenerator). train(seed) gives
+/// exactly what train_model(plant, options with .seed = seed) gives
+/// (train_model is this class, used once). Per model only the fit (ridge.hpp:
+/// its QR, weights and scores) and the Model (its own copies of the spec,
+/// names and info) allocate. Holds `plant` by reference; one per thread.
+class Trainer {
+ public:
+  /// Throws InputError as train_model (options.seed is not used).
+  Trainer(const Plant& plant, const TrainOptions& options);
+  /// Trains the model of `seed`; the result stays valid until the next call
+  /// (move the model out of it to keep it).
+  TrainResult& train(std::uint64_t seed);
+  [[nodiscard]] TrainResult& result() { return result_; }
+
+ private:
+  const Plant& plant_;
+  TrainOptions options_;
+  FeatureSpec named_;               // the spec with the plant's state names
+  std::vector<std::string> names_;  // the model's feature names
+  PlantSpec plant_spec_;            // TrainingInfo::plant
+  TrainingDataGenerator generator_;
+  TrainResult result_;
+};
+
 // ---- Training from measured data (trajectory.hpp) ---------------------------
 //
 // The same fit as train_model, on recorded segments instead of simulated

@@ -150,6 +150,36 @@ struct TrainingData {
 [[nodiscard]] TrainingData generate_training_data(const Plant& plant, const FeatureSpec& spec,
                                                   const TrainingDataOptions& options, Rng& rng);
 
+/// generate_training_data for many datasets of one plant, spec and options:
+/// the checks, the sampling region, the feature builder (user terms are
+/// compiled once) and the scratch buffers are made once, and each dataset is
+/// written into the storage of the previous one. generate(rng, out) gives
+/// exactly what generate_training_data(plant, spec, options, rng) gives
+/// (generate_training_data is this class, used once). Once `out` has held a
+/// dataset of the same shape (the same segment lengths), generating another
+/// allocates nothing. Holds `plant` by reference; one generator per thread.
+class TrainingDataGenerator {
+ public:
+  /// Throws InputError as generate_training_data.
+  TrainingDataGenerator(const Plant& plant, const FeatureSpec& spec,
+                        const TrainingDataOptions& options);
+  void generate(Rng& rng, TrainingData& out);
+
+ private:
+  // One step from x_: draws u_ and the noise into next_; true if next_ escaped.
+  bool step(Rng& rng);
+  // The samples of out.segments[0 .. used) into out.train and out.test.
+  void write_datasets(std::size_t used, TrainingData& out);
+
+  const Plant& plant_;
+  FeatureSpec spec_;
+  TrainingDataOptions options_;
+  Region region_;
+  FeatureBuilder builder_;
+  ObservationHistory history_;
+  std::vector<double> x_, next_, u_, row_, lin_, seg_states_, seg_controls_;
+};
+
 /// The feature/target pairs of a recorded trajectory: states (N+1 rows) and
 /// controls (N rows), as measured on a real plant. Samples start once the
 /// delay line is full.

@@ -460,12 +460,29 @@ struct NoiseSweepResult {
   [[nodiscard]] bool ok() const { return status == ExperimentStatus::completed; }
 };
 
+/// How run_noise_sweep runs the closed loops. Both ways give the same result
+/// bit for bit, for every thread count and block size.
+struct NoiseSweepEngine {
+  /// true: every trial's model is trained first (in parallel, one Trainer per
+  /// thread), then all runs go through one BatchClosedLoop, its blocks in
+  /// parallel; false: each trial trains and runs run_closed_loop on its own.
+  bool batched = true;
+  std::size_t block = 256;  ///< trajectories per block of the batch (>= 1)
+};
+
+/// Trial t at (sigma_d, K) trains a model from seed derive_seed(s, {0}) (s
+/// the trial's Monte-Carlo seed), perturbs it by dW (model_error > 0) from
+/// derive_seed(s, {2}) and runs the loop with noise from derive_seed(s, {1});
+/// a perturbed W_u the controller cannot act through is a failed run.
+/// Progress counts 2 x trials: the trainings, then the runs.
+///
 /// Fails (status failed) if the model of any trial cannot be trained: such a
 /// trial is not a control run, and counting it as a failed run would bias
 /// the failure rate. The levels are still filled (those trials counted as
 /// failures) for inspection.
 [[nodiscard]] NoiseSweepResult run_noise_sweep(const NoiseSweepConfig& config,
-                                               const MonteCarloOptions& mc);
+                                               const MonteCarloOptions& mc,
+                                               const NoiseSweepEngine& engine = {});
 
 // ------------------------------------------------------------ forecast --
 

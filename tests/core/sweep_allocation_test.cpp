@@ -1,0 +1,160 @@
+// Heap allocations in the inner loops of a sweep (issue 9, item 5): the
+// batched closed loop's step loop, and training model after model with a
+// reused Trainer / TrainingDataGenerator.
+//
+// Eigen allocates with std::malloc, not operator new, so this file counts at
+// the C level: malloc, calloc and realloc are replaced by counting wrappers
+// around glibc's own (operator new allocates through malloc, so it is
+// counted too). A test executable is this one file, so the wrappers replace
+// the allocator of this program only.
+#include <gtest/gtest.h>
+#include <atomic>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "ngrc/core/batch_closed_loop.hpp"
+#include "ngrc/core/plants/henon.hpp"
+#include "ngrc/core/random.hpp"
+#include "ngrc/core/ridge.hpp"
+#include "ngrc/core/train.hpp"
+
+namespace {
+std::atomic<long> g_heap{0};
+}  // namespace
+
+extern "C" {
+void* __libc_malloc(std::size_t);               // NOLINT(bugprone-reserved-identifier)
+void* __libc_calloc(std::size_t, std::size_t);  // NOLINT(bugprone-reserved-identifier)
+void* __libc_realloc(void*, std::size_t);       // NOLINT(bugprone-reserved-identifier)
+void* malloc(std::size_t n) {                   // NOLINT(cert-dcl58-cpp)
+  g_heap.fetch_add(1, std::memory_order_relaxed);
+  return __libc_malloc(n);
+}
+void* calloc(std::size_t n, std::size_t size) {  // NOLINT(cert-dcl58-cpp)
+  g_heap.fetch_add(1, std::memory_order_relaxed);
+  return __libc_calloc(n, size);
+}
+void* realloc(void* p, std::size_t n) {  // NOLINT(cert-dcl58-cpp)
+  g_heap.fetch_add(1, std::memory_order_relaxed);
+  return __libc_realloc(p, n);
+}
+}
+
+namespace {
+
+const ngrc::HenonMap kHenon({}, false);
+
+template <class F>
+long allocations(F&& f) {
+  const long before = g_heap.load();
+  f();
+  return g_heap.load() - before;
+}
+
+TEST(SweepAllocations, TheCounterSeesEigenAndNew) {
+  // The counter must be able to fail: an Eigen matrix and a vector allocate.
+  EXPECT_EQ(allocations([] {
+              Eigen::MatrixXd m(3, 3);
+              m.setZero();
+              EXPECT_EQ(m.sum(), 0.0);
+            }),
+            1);
+  EXPECT_EQ(allocations([] {
+              std::vector<double> v(5, 1.0);
+              EXPECT_EQ(v.size(), 5U);
+            }),
+            1);
+}
+
+// The batch's step loop allocates nothing: a block's allocations (its lane
+// arrays and streams, made once per block) are the same for 10 steps as for
+// 150, with noise and divergent lanes (K = 1.5) included.
+TEST(SweepAllocations, BatchStepLoopDoesNotAllocate) {
+  ngrc::TrainOptions o;
+  o.seed = 3;
+  const ngrc::TrainResult trained = ngrc::train_model(kHenon, o);
+  ASSERT_TRUE(trained.ok());
+  const auto& spec = o.features;
+  const ngrc::DesiredTrajectory target = ngrc::DesiredTrajectory::fixed_point(kHenon, spec, 2);
+  const std::vector<double> x0{0.63, 0.19};
+  const std::vector<double> sigma{1e-3, 1e-3};
+  std::vector<long> counts;
+  for (int steps : {10, 150}) {
+    ngrc::ClosedLoopOptions options;
+    options.steps = steps;
+    ngrc::ControlMetrics metrics;
+    metrics.rmse_begin = 0;
+    metrics.rmse_end = steps;
+    metrics.settle_threshold = 1e-3;
+    ngrc::BatchClosedLoop batch(kHenon, spec, options, metrics);
+    const int t = batch.add_target(target);
+    std::vector<std::size_t> lanes;
+    for (int l = 0; l < 64; ++l) {
+      const double k = -1.5 + 3.0 * l / 63.0;
+      lanes.push_back(
+          batch.add(ngrc::Controller(*trained.model, Eigen::MatrixXd::Constant(1, 1, k)), t, x0,
+                    sigma, 100 + static_cast<std::uint64_t>(l)));
+    }
+    std::vector<ngrc::BatchRunSummary> out(lanes.size());
+    batch.run_lanes(lanes, out);  // warm-up (nothing is cached, but be fair)
+    counts.push_back(allocations([&] { batch.run_lanes(lanes, out); }));
+    int diverged = 0;
+    for (const auto& s : out) diverged += s.status == ngrc::RunStatus::diverged ? 1 : 0;
+    if (steps == 150) EXPECT_GT(diverged, 0);
+  }
+  EXPECT_EQ(counts[0], counts[1]);
+  EXPECT_GT(counts[0], 0);  // the per-block setup is counted (the test could fail)
+}
+
+// Once its buffers have held a dataset of the shape, the generator writes
+// the next one without allocating (discard rule: one segment of fixed length).
+TEST(SweepAllocations, RepeatedDataGenerationDoesNotAllocate) {
+  ngrc::TrainOptions o;
+  o.data.on_escape = ngrc::EscapeAction::discard;
+  o.data.test_points = 5;
+  ngrc::TrainingDataGenerator generator(kHenon, o.features, o.data);
+  ngrc::TrainingData data;
+  ngrc::Rng warm(1);
+  generator.generate(warm, data);
+  for (std::uint64_t seed = 2; seed < 40; ++seed) {
+    ngrc::Rng rng(seed);
+    EXPECT_EQ(allocations([&] { generator.generate(rng, data); }), 0) << "seed " << seed;
+    ASSERT_TRUE(data.complete);
+  }
+}
+
+// The Trainer adds no allocation of its own: per model it allocates exactly
+// what the fit (fit_ridge, ridge.hpp: QR, weights, relations), the training
+// NRMSE (prediction_nrmse) and the Model it returns (its copies of the
+// spec, the weights, the names and the training info) allocate, measured here
+// one by one on the same data. The paper's sweep settings: 10 points,
+// alpha 0, no test points.
+TEST(SweepAllocations, TrainerAllocatesOnlyTheFitAndTheModel) {
+  ngrc::TrainOptions o;
+  o.data.on_escape = ngrc::EscapeAction::discard;
+  ngrc::Trainer trainer(kHenon, o);
+  (void)trainer.train(1);
+  for (std::uint64_t seed = 2; seed < 20; ++seed) {
+    const long total = allocations([&] { (void)trainer.train(seed); });
+    const ngrc::TrainResult& r = trainer.result();
+    ASSERT_TRUE(r.ok());
+    const Eigen::MatrixXd& f = r.data.train.features;
+    const Eigen::MatrixXd& y = r.data.train.targets;
+    const long fit = allocations([&] { (void)ngrc::fit_ridge(f, y, o.alpha); });
+    const long nrmse = allocations([&] { (void)ngrc::prediction_nrmse(r.fit.weights, f, y); });
+    const ngrc::Model& m = *r.model;
+    const long model = allocations([&] {
+      ngrc::TrainingInfo info;
+      info.plant = m.info().plant;
+      info.noise_sigma = m.info().noise_sigma;
+      info.alpha_mode = m.info().alpha_mode;
+      const ngrc::Model copy(m.spec(), m.weights(), m.feature_names(), std::move(info));
+      EXPECT_EQ(copy.weights().size(), m.weights().size());
+    });
+    EXPECT_EQ(total, fit + nrmse + model)
+        << "seed " << seed << ": fit " << fit << ", nrmse " << nrmse << ", model " << model;
+  }
+}
+
+}  // namespace

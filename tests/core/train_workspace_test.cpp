@@ -1,0 +1,176 @@
+// The reusable Trainer and TrainingDataGenerator (train.hpp,
+// training_data.hpp): one of them trains model after model in the buffers of
+// the previous one, and each result must be, bit for bit, what a fresh
+// train_model / generate_training_data gives for that seed, whatever was
+// trained before (datasets of other shapes: more or fewer segments, escapes,
+// failed fits).
+#include <gtest/gtest.h>
+#include <algorithm>
+#include <cstdint>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "ngrc/core/plants/henon.hpp"
+#include "ngrc/core/random.hpp"
+#include "ngrc/core/train.hpp"
+
+namespace {
+
+using ngrc::TrainOptions;
+using ngrc::TrainResult;
+using ngrc::TrainStatus;
+
+const ngrc::HenonMap kHenon({}, false);
+
+// Same bits (NaN-safe: == would fail on NaN, the memory compare does not).
+bool same(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+  return a.rows() == b.rows() && a.cols() == b.cols() &&
+         (a.size() == 0 || std::memcmp(a.data(), b.data(),
+                                       sizeof(double) * static_cast<std::size_t>(a.size())) == 0);
+}
+
+void expect_same_data(const ngrc::TrainingData& a, const ngrc::TrainingData& b) {
+  EXPECT_EQ(a.complete, b.complete);
+  EXPECT_EQ(a.restarts, b.restarts);
+  EXPECT_EQ(a.warmup, b.warmup);
+  ASSERT_EQ(a.segments.size(), b.segments.size());
+  for (std::size_t s = 0; s < a.segments.size(); ++s) {
+    EXPECT_TRUE(same(a.segments[s].states, b.segments[s].states)) << "segment " << s;
+    EXPECT_TRUE(same(a.segments[s].controls, b.segments[s].controls)) << "segment " << s;
+    EXPECT_EQ(a.segments[s].escaped, b.segments[s].escaped) << "segment " << s;
+  }
+  EXPECT_TRUE(same(a.train.features, b.train.features));
+  EXPECT_TRUE(same(a.train.targets, b.train.targets));
+  EXPECT_TRUE(same(a.test.features, b.test.features));
+  EXPECT_TRUE(same(a.test.targets, b.test.targets));
+}
+
+void expect_same(const TrainResult& a, const TrainResult& b) {
+  EXPECT_EQ(a.status, b.status);
+  expect_same_data(a.data, b.data);
+  EXPECT_TRUE(same(a.fit.weights, b.fit.weights));
+  EXPECT_EQ(a.fit.rank, b.fit.rank);
+  EXPECT_EQ(a.fit.alpha, b.fit.alpha);
+  EXPECT_EQ(a.test_rmse, b.test_rmse);
+  EXPECT_EQ(a.train_nrmse.has_value(), b.train_nrmse.has_value());
+  if (a.train_nrmse && b.train_nrmse) EXPECT_EQ(a.train_nrmse->pooled, b.train_nrmse->pooled);
+  EXPECT_EQ(a.test_nrmse.has_value(), b.test_nrmse.has_value());
+  if (a.test_nrmse && b.test_nrmse) EXPECT_EQ(a.test_nrmse->pooled, b.test_nrmse->pooled);
+  EXPECT_EQ(a.collinear, b.collinear);
+  EXPECT_EQ(a.warning, b.warning);
+  EXPECT_EQ(a.brief_report(), b.brief_report());
+  ASSERT_EQ(a.model.has_value(), b.model.has_value());
+  if (!a.model) return;
+  EXPECT_TRUE(same(a.model->weights(), b.model->weights()));
+  EXPECT_TRUE(a.model->spec() == b.model->spec());
+  EXPECT_EQ(a.model->feature_names(), b.model->feature_names());
+  EXPECT_EQ(a.model->info().seed, b.model->info().seed);
+  EXPECT_EQ(a.model->info().restarts, b.model->info().restarts);
+  EXPECT_TRUE(a.model->info().plant == b.model->info().plant);
+}
+
+// Options whose datasets differ in shape from seed to seed: a small box the
+// map leaves often (segments of varying number and length, escapes), or the
+// paper's discard rule.
+TrainOptions escaping(ngrc::EscapeAction action, int taps, int test_points) {
+  TrainOptions o;
+  o.features.taps = taps;
+  o.data.train_points = 12;
+  o.data.test_points = test_points;
+  o.data.sigma_u = 0.2;
+  o.data.on_escape = action;
+  o.data.box_lower = {-0.8, -0.3};
+  o.data.box_upper = {0.9, 0.3};
+  o.data.max_restarts = 1000;
+  return o;
+}
+
+void check_sequence(const TrainOptions& options, int seeds, int* escaped_runs = nullptr) {
+  ngrc::Trainer trainer(kHenon, options);
+  int segments_seen_max = 0;
+  for (int s = 0; s < seeds; ++s) {
+    // Seeds out of order, some twice: the reused buffers must not matter.
+    const std::uint64_t seed = 1 + static_cast<std::uint64_t>((s * 7) % seeds);
+    TrainOptions fresh = options;
+    fresh.seed = seed;
+    const TrainResult expected = ngrc::train_model(kHenon, fresh);
+    const TrainResult& got = trainer.train(seed);
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    expect_same(got, expected);
+    segments_seen_max = std::max(segments_seen_max, static_cast<int>(got.data.segments.size()));
+    if (escaped_runs != nullptr && got.data.restarts > 0) ++*escaped_runs;
+  }
+  EXPECT_GE(segments_seen_max, 1);
+}
+
+TEST(Trainer, SegmentsOfVaryingShapeMatchFreshTraining) {
+  int escaped = 0;
+  check_sequence(escaping(ngrc::EscapeAction::segment, 1, 5), 40, &escaped);
+  EXPECT_GT(escaped, 10);  // the shapes did change from seed to seed
+  check_sequence(escaping(ngrc::EscapeAction::segment, 2, 0), 30);
+}
+
+TEST(Trainer, DiscardRuleMatchesFreshTraining) {
+  int escaped = 0;
+  check_sequence(escaping(ngrc::EscapeAction::discard, 1, 3), 40, &escaped);
+  EXPECT_GT(escaped, 10);
+}
+
+TEST(Trainer, FailuresBetweenSuccessesLeaveNothingBehind) {
+  // Escapes that exhaust max_restarts for some seeds, rank-deficient fits
+  // (6 samples, 7 features) for none: mixed with good fits the statuses and
+  // everything reset must come out as from a fresh train_model.
+  TrainOptions o = escaping(ngrc::EscapeAction::discard, 1, 0);
+  o.data.max_restarts = 400;  // about half the seeds need more restarts
+  int failed = 0;
+  int ok = 0;
+  ngrc::Trainer trainer(kHenon, o);
+  for (std::uint64_t seed = 1; seed <= 40; ++seed) {
+    TrainOptions fresh = o;
+    fresh.seed = seed;
+    const TrainResult expected = ngrc::train_model(kHenon, fresh);
+    const TrainResult& got = trainer.train(seed);
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    expect_same(got, expected);
+    (got.status == TrainStatus::escaped ? failed : ok) += 1;
+  }
+  EXPECT_GT(failed, 3) << ok;
+  EXPECT_GT(ok, 3) << failed;
+
+  TrainOptions few;
+  few.data.train_points = 6;
+  ngrc::Trainer rank(kHenon, few);
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    TrainOptions fresh = few;
+    fresh.seed = seed;
+    expect_same(rank.train(seed), ngrc::train_model(kHenon, fresh));
+    EXPECT_EQ(rank.result().status, TrainStatus::rank_deficient);
+  }
+}
+
+TEST(Trainer, AutoAlphaAndNoiseMatchFreshTraining) {
+  TrainOptions o;
+  o.data.train_points = 20;
+  o.data.test_points = 10;
+  o.data.noise_sigma = {1e-3, 1e-3};
+  o.auto_alpha = true;
+  check_sequence(o, 10);
+}
+
+TEST(TrainingDataGenerator, MatchesGenerateTrainingData) {
+  const TrainOptions o = escaping(ngrc::EscapeAction::segment, 2, 4);
+  ngrc::TrainingDataGenerator generator(kHenon, o.features, o.data);
+  ngrc::TrainingData reused;
+  for (std::uint64_t seed = 1; seed <= 30; ++seed) {
+    ngrc::Rng a(seed);
+    ngrc::Rng b(seed);
+    generator.generate(a, reused);
+    const ngrc::TrainingData fresh = ngrc::generate_training_data(kHenon, o.features, o.data, b);
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    expect_same_data(reused, fresh);
+    EXPECT_EQ(a.next(), b.next());  // the same draws were taken
+  }
+}
+
+}  // namespace
