@@ -541,19 +541,6 @@ TEST(PredictionNrmse, AnExactFitIsAtRoundingLevel) {
 
 // ---- the small-design path ----------------------------------------------------------
 
-// Eigen allocates with std::malloc, not operator new, so the operator-new
-// counter of allocation_counter.hpp does not see it: this executable counts
-// malloc itself, forwarding to glibc's allocator (free, calloc and realloc
-// stay glibc's and accept its blocks).
-namespace {
-std::atomic<long> g_mallocs{0};
-}  // namespace
-extern "C" void* __libc_malloc(std::size_t size);  // NOLINT(bugprone-reserved-identifier)
-extern "C" void* malloc(std::size_t size) {        // NOLINT(cert-dcl58-cpp)
-  g_mallocs.fetch_add(1, std::memory_order_relaxed);
-  return __libc_malloc(size);
-}
-
 namespace {
 
 // The paper's 10 x 7 fit allocates only its result: the weights (1 x 7) and
@@ -561,15 +548,16 @@ namespace {
 // permutation and work vectors), R^-1 and the solve's temporaries live in
 // fixed-max-size storage. The general path allocates each of those.
 TEST(SmallFit, TheHenonFitAllocatesOnlyTheWeightsAndTheResidual) {
+  if (!kHeapCounting) GTEST_SKIP() << kHeapCountingOff;
   const auto data = henon_data(10, 0, 3);
   ASSERT_EQ(data.train.features.rows(), 7);
   ASSERT_EQ(data.train.features.cols(), 10);
   for (const double alpha : {0.0, 1e-6}) {
-    const long before = g_mallocs.load();
+    const long before = g_heap.load();
     const auto fit = ngrc::fit_ridge(data.train.features, data.train.targets, alpha);
-    const long small = g_mallocs.load() - before;
+    const long small = g_heap.load() - before;
     const auto general = ngrc::fit_ridge_general(data.train.features, data.train.targets, alpha);
-    const long heap = g_mallocs.load() - before - small;
+    const long heap = g_heap.load() - before - small;
     ASSERT_TRUE(fit.ok());
     EXPECT_EQ(small, 2) << "alpha " << alpha;
     EXPECT_GT(heap, 8) << "alpha " << alpha;

@@ -18,28 +18,8 @@
 #include "ngrc/core/random.hpp"
 #include "ngrc/core/ridge.hpp"
 #include "ngrc/core/train.hpp"
+#include "heap_counter.hpp"
 
-namespace {
-std::atomic<long> g_heap{0};
-}  // namespace
-
-extern "C" {
-void* __libc_malloc(std::size_t);               // NOLINT(bugprone-reserved-identifier)
-void* __libc_calloc(std::size_t, std::size_t);  // NOLINT(bugprone-reserved-identifier)
-void* __libc_realloc(void*, std::size_t);       // NOLINT(bugprone-reserved-identifier)
-void* malloc(std::size_t n) {                   // NOLINT(cert-dcl58-cpp)
-  g_heap.fetch_add(1, std::memory_order_relaxed);
-  return __libc_malloc(n);
-}
-void* calloc(std::size_t n, std::size_t size) {  // NOLINT(cert-dcl58-cpp)
-  g_heap.fetch_add(1, std::memory_order_relaxed);
-  return __libc_calloc(n, size);
-}
-void* realloc(void* p, std::size_t n) {  // NOLINT(cert-dcl58-cpp)
-  g_heap.fetch_add(1, std::memory_order_relaxed);
-  return __libc_realloc(p, n);
-}
-}
 
 namespace {
 
@@ -53,6 +33,7 @@ long allocations(F&& f) {
 }
 
 TEST(SweepAllocations, TheCounterSeesEigenAndNew) {
+  if (!kHeapCounting) GTEST_SKIP() << kHeapCountingOff;
   // The counter must be able to fail: an Eigen matrix and a vector allocate.
   EXPECT_EQ(allocations([] {
               Eigen::MatrixXd m(3, 3);
@@ -71,6 +52,7 @@ TEST(SweepAllocations, TheCounterSeesEigenAndNew) {
 // arrays and streams, made once per block) are the same for 10 steps as for
 // 150, with noise and divergent lanes (K = 1.5) included.
 TEST(SweepAllocations, BatchStepLoopDoesNotAllocate) {
+  if (!kHeapCounting) GTEST_SKIP() << kHeapCountingOff;
   ngrc::TrainOptions o;
   o.seed = 3;
   const ngrc::TrainResult trained = ngrc::train_model(kHenon, o);
@@ -110,6 +92,7 @@ TEST(SweepAllocations, BatchStepLoopDoesNotAllocate) {
 // Once its buffers have held a dataset of the shape, the generator writes
 // the next one without allocating (discard rule: one segment of fixed length).
 TEST(SweepAllocations, RepeatedDataGenerationDoesNotAllocate) {
+  if (!kHeapCounting) GTEST_SKIP() << kHeapCountingOff;
   ngrc::TrainOptions o;
   o.data.on_escape = ngrc::EscapeAction::discard;
   o.data.test_points = 5;
@@ -131,6 +114,7 @@ TEST(SweepAllocations, RepeatedDataGenerationDoesNotAllocate) {
 // one by one on the same data. The paper's sweep settings: 10 points,
 // alpha 0, no test points.
 TEST(SweepAllocations, TrainerAllocatesOnlyTheFitAndTheModel) {
+  if (!kHeapCounting) GTEST_SKIP() << kHeapCountingOff;
   ngrc::TrainOptions o;
   o.data.on_escape = ngrc::EscapeAction::discard;
   ngrc::Trainer trainer(kHenon, o);
