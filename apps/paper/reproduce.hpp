@@ -24,6 +24,16 @@
 //
 // CSVs, report.json and report.md depend only on the configurations and the
 // seed, not on the thread count; run.json records timings and threads.
+//
+// Scheduling: prediction sweeps that draw the same data (the base Fig. 3 and
+// its clean_test and coarse_alpha readings) run jointly on one draw
+// (run_prediction_sweeps); every other experiment is a job of its own. With
+// threads = 1 the jobs run in plan order; otherwise they run as concurrent
+// tasks in one arena of that many threads, which their Monte-Carlo runs share
+// (monte_carlo.hpp). Each job writes only its own files; the results are
+// gathered in plan order afterwards, then the figures are written (also
+// concurrently), then the reports. Of several failing experiments, the first
+// in plan order is reported.
 #pragma once
 
 #include <atomic>
@@ -71,7 +81,10 @@ struct ReproduceOptions {
   bool alternatives = true;           ///< also run the alternative readings (defaults only)
   bool render = true;                 ///< render PNG/SVG when gnuplot is available
   const std::atomic<bool>* cancel = nullptr;
-  /// Progress per experiment: (label, trials done, trials total).
+  /// Progress per experiment: (label, trials done, trials total). Readings
+  /// computed jointly (run_prediction_sweeps) report under the first one's
+  /// name; with threads != 1 experiments run concurrently and their calls
+  /// interleave (one at a time, under a mutex).
   std::function<void(std::string_view, std::size_t, std::size_t)> progress;
   std::string command_line;  ///< recorded in run.json as the command to reproduce
   /// Throws InputError for unknown figure names or bad overrides.
@@ -80,7 +93,7 @@ struct ReproduceOptions {
 
 struct ExperimentTiming {
   std::string name;              ///< figure or figure_reading
-  double compute_seconds = 0.0;  ///< the experiment itself
+  double compute_seconds = 0.0;  ///< the experiment itself (a joint group's time split equally)
   double plot_seconds = 0.0;     ///< writing the script and rendering
 };
 
@@ -89,8 +102,8 @@ struct ReproduceResult {
   std::filesystem::path out;  ///< where the results are (unset if cancelled)
   std::vector<Claim> claims;
   std::vector<ExperimentTiming> timings;
-  double compute_seconds = 0.0;  ///< experiments, CSVs and reports (no plotting)
-  double plot_seconds = 0.0;     ///< gnuplot scripts and rendering
+  double compute_seconds = 0.0;  ///< wall time of everything but plotting
+  double plot_seconds = 0.0;     ///< wall time of gnuplot scripts and rendering
   double total_seconds = 0.0;
   std::vector<std::string> warnings;  ///< e.g. gnuplot missing
 };

@@ -65,14 +65,17 @@ RunOutcome run_trials(std::size_t grid_points, std::size_t trials, const MonteCa
   };
   const int threads =
       options.threads > 0 ? options.threads : std::max(1, tbb::info::default_concurrency());
+  // Small grains: one trial is microseconds, but cancellation should be prompt.
+  auto parallel = [&] { tbb::parallel_for(tbb::blocked_range<std::size_t>(0, total, 16), work); };
   if (threads == 1) {
     work(tbb::blocked_range<std::size_t>(0, total));
+  } else if (tbb::this_task_arena::max_concurrency() == threads) {
+    // Already in an arena of this size (e.g. experiments run concurrently in
+    // one arena): share its threads rather than oversubscribe with a new one.
+    parallel();
   } else {
     tbb::task_arena arena(threads);
-    arena.execute([&] {
-      // Small grains: one trial is microseconds, but cancellation should be prompt.
-      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, total, 16), work);
-    });
+    arena.execute(parallel);
   }
   return done.load() == total ? RunOutcome::completed : RunOutcome::cancelled;
 }

@@ -6,10 +6,13 @@
 #include <atomic>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "ngrc/core/error.hpp"
 #include "ngrc/core/io.hpp"
 #include "ngrc/core/output_folder.hpp"
+#include "ngrc/experiments/experiment_config.hpp"
+#include "paper/figure_data.hpp"
 #include "paper/paper.hpp"
 #include "test_helpers.hpp"
 
@@ -71,6 +74,66 @@ TEST(Reproduce, ByteIdenticalForOneAndTwoThreads) {
   EXPECT_TRUE(run.contains("command_line"));
   EXPECT_TRUE(fs::exists(root / "one" / "fig4.gp"));
   EXPECT_TRUE(ngrc::has_output_marker(root / "one"));
+}
+
+// Fig. 3 with its readings, small: base, clean_test and coarse_alpha run
+// jointly on one draw, measurement and region_restart on their own. Every
+// file equals that of the reading run alone, for one and two threads.
+TEST(Reproduce, JointReadingsEqualSeparateRunsForOneAndTwoThreads) {
+  const ScratchDir scratch("reproduce_test");
+  const fs::path& root = scratch.path();
+  auto options = [&](const char* dir, int threads) {
+    ngrc::ReproduceOptions o;
+    o.out = root / dir;
+    o.threads = threads;
+    o.render = false;
+    o.only = {"fig2", "fig3", "fig4"};
+    o.trials = 2;
+    return o;
+  };
+  ASSERT_EQ(ngrc::reproduce(options("one", 1)).outcome, ngrc::RunOutcome::completed);
+  ASSERT_EQ(ngrc::reproduce(options("two", 2)).outcome, ngrc::RunOutcome::completed);
+  const auto run = nlohmann::json::parse(ngrc::read_file(root / "one" / "run.json"));
+  std::vector<std::string> names;
+  for (const auto& e : run["experiments"]) names.push_back(e["name"]);
+  const std::vector<std::string> plan{"fig2",
+                                      "fig3",
+                                      "fig3_clean_test",
+                                      "fig3_measurement",
+                                      "fig3_region_restart",
+                                      "fig3_coarse_alpha",
+                                      "fig4"};
+  EXPECT_EQ(names, plan);
+  for (const auto& entry : fs::directory_iterator(root / "one")) {
+    const std::string f = entry.path().filename().string();
+    if (f == "run.json") continue;
+    EXPECT_EQ(ngrc::read_file(entry.path()), ngrc::read_file(root / "two" / f)) << f;
+  }
+  // The joint group's readings, each run alone.
+  auto fig3 = std::get<ngrc::PredictionSweepConfig>(ngrc::paper_config("fig3"));
+  fig3.trials = 2;
+  auto clean = fig3;
+  clean.noise = ngrc::NoiseReading::process_clean_test;
+  auto coarse = fig3;
+  coarse.alpha_search.points_per_decade = 1;
+  coarse.alpha_search.refine_iterations = 0;
+  const std::vector<std::pair<std::string, ngrc::PredictionSweepConfig>> alone{
+      {"fig3", fig3}, {"fig3_clean_test", clean}, {"fig3_coarse_alpha", coarse}};
+  for (const auto& [name, config] : alone) {
+    SCOPED_TRACE(name);
+    bool checked = false;
+    for (const auto& e : run["experiments"]) {
+      if (e["name"] != name) continue;
+      EXPECT_EQ(e["config"], ngrc::config_to_json(config));
+      checked = true;
+    }
+    EXPECT_TRUE(checked);
+    ngrc::MonteCarloOptions mc;
+    mc.threads = 1;
+    std::ostringstream csv;
+    ngrc::write_prediction_sweep_csv(csv, ngrc::run_prediction_sweep(config, mc));
+    EXPECT_EQ(csv.str(), ngrc::read_file(root / "one" / (name + ".csv")));
+  }
 }
 
 TEST(Reproduce, InterruptLeavesNoOutputBehind) {

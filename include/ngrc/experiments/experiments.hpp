@@ -341,6 +341,30 @@ struct PredictionSweepResult {
 [[nodiscard]] PredictionSweepResult run_prediction_sweep(const PredictionSweepConfig& config,
                                                          const MonteCarloOptions& mc);
 
+/// Whether two sweeps draw the same datasets: equal in everything but the
+/// name, the alpha search, report_m_train and the reading of the noise, where
+/// process and process_clean_test (noise in the map) count as equal and
+/// measurement (a clean map) as different. Same seed, seed_stream, trials,
+/// plant, features, sigmas, M_train range and [training] options give the
+/// same dataset for trial t at grid point g.
+[[nodiscard]] bool same_prediction_data(const PredictionSweepConfig& a,
+                                        const PredictionSweepConfig& b);
+
+/// The configs partitioned by same_prediction_data: indices into `configs`,
+/// each group ascending, groups in the order of their first member.
+[[nodiscard]] std::vector<std::vector<std::size_t>> prediction_sweep_groups(
+    std::span<const PredictionSweepConfig> configs);
+
+/// Runs every config, sharing the data draw within each group of
+/// prediction_sweep_groups: every dataset is generated once and each reading
+/// of the group is evaluated on it (its own test targets or measurement
+/// noise, its own alpha search). results[i] is bit-identical to
+/// run_prediction_sweep(configs[i], mc). Groups run one after the other, each
+/// in one run_trials (mc.progress counts the trials of one group at a time);
+/// once cancelled, every remaining result is cancelled.
+[[nodiscard]] std::vector<PredictionSweepResult> run_prediction_sweeps(
+    std::span<const PredictionSweepConfig> configs, const MonteCarloOptions& mc);
+
 // -------------------------------------------------------- control_task --
 
 struct ControlTaskConfig {

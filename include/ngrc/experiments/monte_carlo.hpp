@@ -8,7 +8,10 @@
 //    the result vector, so every thread count gives bit-identical results.
 //  - Parallelism: a tbb::task_arena with the requested number of threads and
 //    a parallel_for over the trial indices (threads = 1 runs everything on
-//    the calling thread).
+//    the calling thread). A caller already running in an arena of exactly
+//    that many threads (the implicit one, or one of its own that runs several
+//    experiments concurrently) gets the parallel_for in that arena, so nested
+//    runs share its threads instead of adding their own.
 //  - Progress: an optional callback receives (done, total); it is called,
 //    serialised under a mutex, from whichever thread finished a trial, at most
 //    about every 1/200 of the run plus once at the end.
