@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <limits>
 
+#include "heap_counter.hpp"
 #include "ngrc/core/error.hpp"
 #include "ngrc/core/plants/henon.hpp"
 #include "ngrc/core/random.hpp"

@@ -13,13 +13,12 @@
 #include <cstdint>
 #include <vector>
 
+#include "heap_counter.hpp"
 #include "ngrc/core/batch_closed_loop.hpp"
 #include "ngrc/core/plants/henon.hpp"
 #include "ngrc/core/random.hpp"
 #include "ngrc/core/ridge.hpp"
 #include "ngrc/core/train.hpp"
-#include "heap_counter.hpp"
-
 
 namespace {
 
