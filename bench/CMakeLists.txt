@@ -1,5 +1,5 @@
 find_package(benchmark REQUIRED)
-add_executable(ngrc_bench ngrc_bench.cpp large_fit_bench.cpp ridge_bench.cpp sweep_bench.cpp)
+add_executable(ngrc_bench ngrc_bench.cpp large_fit_bench.cpp sweep_bench.cpp)
 target_include_directories(ngrc_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # allocation_counter.hpp
 target_link_libraries(ngrc_bench PRIVATE ngrc::core benchmark::benchmark)
 

@@ -166,13 +166,12 @@ double rank_threshold(Eigen::Index rows, Eigen::Index n) {
 
 // kappa_1(R) = |R|_1 |R^-1|_1 of the n x n upper triangle of `r`, computed
 // exactly (n is small). kappa_2(A) = kappa_2(R), and kappa_1(R) is within a
-// factor n of it; a full SVD would cost several times the fit. Square: the
-// storage of R^-1 (MatrixXd, or fixed-max-size for the small fit).
-template <class Square = Eigen::MatrixXd, class R>
+// factor n of it; a full SVD would cost several times the fit.
+template <class R>
 double condition_1(const R& factor, Eigen::Index n) {
   const auto r = factor.topLeftCorner(n, n).template triangularView<Eigen::Upper>();
-  const Square r_inv = r.solve(Square::Identity(n, n));
-  const Square r_full = r;
+  const Eigen::MatrixXd r_inv = r.solve(Eigen::MatrixXd::Identity(n, n));
+  const Eigen::MatrixXd r_full = r;
   return r_full.cwiseAbs().colwise().sum().maxCoeff() * r_inv.cwiseAbs().colwise().sum().maxCoeff();
 }
 
@@ -186,11 +185,10 @@ void factor_design(ColPivQR& qr, const Eigen::MatrixXd& design) {
 }
 
 // Rank, kappa_1(R), weights and training RMSE of `fit` from the QR of its
-// design (rhs: the targets, stacked like the design). Square: the storage of
-// kappa_1's R^-1.
-template <class Square = Eigen::MatrixXd, class QR, class Rhs>
-void finish_fit_from_qr(const QR& qr, const Rhs& rhs, const Eigen::MatrixXd& features,
-                        const Eigen::MatrixXd& targets, RidgeFit& fit) {
+// design (rhs: the targets, stacked like the design).
+void finish_fit_from_qr(const ColPivQR& qr, const Eigen::MatrixXd& rhs,
+                        const Eigen::MatrixXd& features, const Eigen::MatrixXd& targets,
+                        RidgeFit& fit) {
   const Eigen::Index n = features.rows();
   const Eigen::Index m = features.cols();
   fit.rank = static_cast<int>(qr.rank());
@@ -201,74 +199,41 @@ void finish_fit_from_qr(const QR& qr, const Rhs& rhs, const Eigen::MatrixXd& fea
     if (m >= n) fit.relations = collinear_features(features, static_cast<int>(n) - fit.rank);
     return;
   }
-  fit.condition_number = condition_1<Square>(qr.matrixR(), n);
+  fit.condition_number = condition_1(qr.matrixR(), n);
   fit.weights = qr.solve(rhs).transpose();
   fit.status = FitStatus::ok;
   fit.train_rmse = prediction_rmse(fit.weights, features, targets);
 }
 
-// The pivoted-QR fit of the stacked design A = [O^T; sqrt(alpha) I] (the
-// second block only if alpha > 0), with the design, its right-hand side, the
-// QR and R^-1 held in Design, Rhs and Square: MatrixXd (the general path), or
-// the same layout in fixed-max-size storage (the small path, no heap). Eigen
-// picks its kernels from the run-time sizes and the blocks' maximum sizes,
-// which are >= 8 (EIGEN_CACHEFRIENDLY_PRODUCT_THRESHOLD) in both, so both
-// run the same operations in the same order: bit-identical results
-// (tests/property/small_fit_property_test.cpp).
-template <class Design, class Rhs, class Square>
-void fit_stacked(const Eigen::MatrixXd& features, const Eigen::MatrixXd& targets, double alpha,
-                 RidgeFit& fit) {
-  const Eigen::Index n = features.rows();
-  const Eigen::Index m = features.cols();
-  const Eigen::Index rows = alpha > 0.0 ? m + n : m;
-  Design design(rows, n);
-  Rhs rhs = Rhs::Zero(rows, targets.rows());
-  design.topRows(m) = features.transpose();
-  rhs.topRows(m) = targets.transpose();
-  if (alpha > 0.0) {
-    design.bottomRows(n) = std::sqrt(alpha) * Design::Identity(n, n);
-  }
-  Eigen::ColPivHouseholderQR<Design> qr(rows, n);
-  qr.setThreshold(rank_threshold(rows, n));
-  qr.compute(design);
-  finish_fit_from_qr<Square>(qr, rhs, features, targets, fit);
-}
-
 }  // namespace
 
-RidgeFit fit_ridge_general(const Eigen::MatrixXd& features, const Eigen::MatrixXd& targets,
-                           double alpha) {
+RidgeFit fit_ridge(const Eigen::MatrixXd& features, const Eigen::MatrixXd& targets, double alpha) {
   if (features.size() >= kBlockedFitValues) return fit_ridge_blocked(features, targets, alpha);
   RidgeFit fit;
   if (!prepare_fit(features, targets, alpha, fit)) return fit;
-  fit_stacked<Eigen::MatrixXd, Eigen::MatrixXd, Eigen::MatrixXd>(features, targets, alpha, fit);
+  const Eigen::Index n = features.rows();
+  const Eigen::Index m = features.cols();
+
+  // Stacked design A = [O^T; sqrt(alpha) I] (the second block only if alpha > 0).
+  const Eigen::Index rows = alpha > 0.0 ? m + n : m;
+  Eigen::MatrixXd design(rows, n);
+  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(rows, targets.rows());
+  design.topRows(m) = features.transpose();
+  rhs.topRows(m) = targets.transpose();
+  if (alpha > 0.0) {
+    design.bottomRows(n) = std::sqrt(alpha) * Eigen::MatrixXd::Identity(n, n);
+  }
+  ColPivQR qr(rows, n);
+  factor_design(qr, design);
+  finish_fit_from_qr(qr, rhs, features, targets, fit);
   return fit;
 }
 
-RidgeFit fit_ridge(const Eigen::MatrixXd& features, const Eigen::MatrixXd& targets, double alpha) {
-  if (features.rows() > kSmallFitFeatures || features.cols() > kSmallFitSamples ||
-      targets.rows() > kSmallFitOutputs) {
-    return fit_ridge_general(features, targets, alpha);
-  }
+RidgeFit fit_ridge_blocked(const Eigen::MatrixXd& features, const Eigen::MatrixXd& targets,
+                           double alpha, Eigen::Index block_rows) {
   RidgeFit fit;
   if (!prepare_fit(features, targets, alpha, fit)) return fit;
-  constexpr int kRows = static_cast<int>(kSmallFitSamples + kSmallFitFeatures);
-  constexpr int kCols = static_cast<int>(kSmallFitFeatures);
-  constexpr int kOut = static_cast<int>(kSmallFitOutputs);
-  using Design = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kRows, kCols>;
-  using Rhs = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kRows, kOut>;
-  using Square = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kCols, kCols>;
-  fit_stacked<Design, Rhs, Square>(features, targets, alpha, fit);
-  return fit;
-}
-
-namespace {
-
-// The rows of the stacked design streamed through a blocked Householder QR
-// (fit_ridge_blocked): R (n x n) and C = Q^T B (n x d_out) of
-// [A | B] = [O^T Y^T; sqrt(alpha) I 0] = Q [R C; 0 *].
-void stream_blocked_r(const Eigen::MatrixXd& features, const Eigen::MatrixXd& targets, double alpha,
-                      Eigen::Index block_rows, Eigen::MatrixXd& r_out, Eigen::MatrixXd& c_out) {
+  if (block_rows < 0) throw InputError("ridge: block_rows must be >= 0");
   const Eigen::Index n = features.rows();
   const Eigen::Index m = features.cols();
   const Eigen::Index d = targets.rows();
@@ -297,20 +262,13 @@ void stream_blocked_r(const Eigen::MatrixXd& features, const Eigen::MatrixXd& ta
     const Eigen::HouseholderQR<Eigen::Ref<Eigen::MatrixXd>> qr(stacked);
     work.topLeftCorner(n, n).triangularView<Eigen::StrictlyLower>().setZero();
   }
-  r_out = work.topLeftCorner(n, n);
-  c_out = work.topRightCorner(n, d);
-}
+  const Eigen::MatrixXd r = work.topLeftCorner(n, n);
+  const Eigen::MatrixXd c = work.topRightCorner(n, d);
+  work.resize(0, 0);
 
-// The fit from the streamed R and C: the rank-revealing QR of R into `qr`,
-// then rank, kappa_1, relations, weights and training RMSE.
-void finish_blocked_fit(Eigen::ColPivHouseholderQR<Eigen::MatrixXd>& qr, const Eigen::MatrixXd& r,
-                        const Eigen::MatrixXd& c, const Eigen::MatrixXd& features,
-                        const Eigen::MatrixXd& targets, double alpha, RidgeFit& fit) {
-  const Eigen::Index n = features.rows();
-  const Eigen::Index m = features.cols();
-  const Eigen::Index rows = alpha > 0.0 ? m + n : m;
   // The rank-revealing QR of R (n x n): R P = Q2 R2, so A P = (Q Q2) R2 is
   // the pivoted QR of A, and rank and kappa_1 are read from R2 as for A.
+  Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(n, n);
   qr.setThreshold(rank_threshold(rows, n));
   qr.compute(r);
   fit.rank = static_cast<int>(qr.rank());
@@ -329,27 +287,12 @@ void finish_blocked_fit(Eigen::ColPivHouseholderQR<Eigen::MatrixXd>& qr, const E
         fit.relations = collinear_features(features, gap);
       }
     }
-    return;
+    return fit;
   }
   fit.condition_number = condition_1(qr.matrixR(), n);
   fit.weights = qr.solve(c).transpose();
   fit.status = FitStatus::ok;
   fit.train_rmse = prediction_rmse(fit.weights, features, targets);
-}
-
-}  // namespace
-
-RidgeFit fit_ridge_blocked(const Eigen::MatrixXd& features, const Eigen::MatrixXd& targets,
-                           double alpha, Eigen::Index block_rows) {
-  RidgeFit fit;
-  if (!prepare_fit(features, targets, alpha, fit)) return fit;
-  if (block_rows < 0) throw InputError("ridge: block_rows must be >= 0");
-  const Eigen::Index n = features.rows();
-  Eigen::MatrixXd r;
-  Eigen::MatrixXd c;
-  stream_blocked_r(features, targets, alpha, block_rows, r, c);
-  Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(n, n);
-  finish_blocked_fit(qr, r, c, features, targets, alpha, fit);
   return fit;
 }
 
@@ -428,32 +371,14 @@ AlphaSearchResult select_alpha(const Eigen::MatrixXd& train_features,
   // The one factorisation: the rank-revealing QR of fit_ridge at alpha = 0,
   // O_train^T P = Q R (its rank, kappa_1 and weights, bit for bit), then the
   // SVD of the small factor, R P^T = U_r S V^T, so O_train^T = (Q U_r) S V^T.
-  // Large designs (fit_ridge's blocked path): the rows streamed into R_s and
-  // C_s = Q_s^T Y^T as in fit_ridge_blocked, then the pivoted QR of R_s,
-  // R_s P = Q2 R, so O_train^T P = (Q_s Q2) R with Q^T Y^T = Q2^T C_s: no copy
-  // of the design, and the alpha = 0 fit is fit_ridge_blocked's.
-  const bool blocked = train_features.size() >= kBlockedFitValues;
-  ColPivQR qr(blocked ? n : m, n);
-  Eigen::MatrixXd r_stream;
-  Eigen::MatrixXd c_stream;
-  Eigen::MatrixXd qty;  // Q^T Y^T, at least k rows
-  if (blocked) {
-    stream_blocked_r(train_features, train_targets, 0.0, 0, r_stream, c_stream);
-    qr.setThreshold(rank_threshold(m, n));
-    qr.compute(r_stream);
-    qty = c_stream;
-  } else {
-    factor_design(qr, train_features.transpose());
-    qty = train_targets.transpose();
-  }
-  qty.applyOnTheLeft(qr.householderQ().adjoint());
-  // k = min(M, n) rows of R: with M < n streamed, the rows of R below M are
-  // rounding residue (the design has rank <= M) and are dropped, as the
-  // M x n QR has none.
+  ColPivQR qr(m, n);
+  factor_design(qr, train_features.transpose());
   const Eigen::Index k = std::min(m, n);
   Eigen::MatrixXd r_factor = qr.matrixQR().topRows(k);
   for (Eigen::Index j = 0; j < k; ++j) r_factor.col(j).tail(k - j - 1).setZero();
   const Eigen::MatrixXd rpt = r_factor * qr.colsPermutation().transpose();  // k x n
+  Eigen::MatrixXd qty = train_targets.transpose();                          // Q^T Y^T
+  qty.applyOnTheLeft(qr.householderQ().adjoint());
   Eigen::VectorXd s;
   Eigen::MatrixXd u_r;
   Eigen::MatrixXd v;
@@ -576,11 +501,7 @@ AlphaSearchResult select_alpha(const Eigen::MatrixXd& train_features,
     // fit_ridge(train, 0) on the same QR.
     best.fit.alpha = 0.0;
     best.fit.samples = static_cast<int>(m);
-    if (blocked) {
-      finish_blocked_fit(qr, r_stream, c_stream, train_features, train_targets, 0.0, best.fit);
-    } else {
-      finish_fit_from_qr(qr, train_targets.transpose(), train_features, train_targets, best.fit);
-    }
+    finish_fit_from_qr(qr, train_targets.transpose(), train_features, train_targets, best.fit);
   } else if (best_alpha > 0.0) {
     // The ridge weights from the SVD, W^T = V diag(s / (s^2 + alpha)) U^T Y^T.
     // The stacked design [O^T; sqrt(alpha) I] has the singular values

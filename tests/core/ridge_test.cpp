@@ -3,12 +3,9 @@
 
 #include <gtest/gtest.h>
 #include <Eigen/Dense>
-#include <atomic>
 #include <cmath>
-#include <cstdlib>
 #include <limits>
 
-#include "heap_counter.hpp"
 #include "ngrc/core/error.hpp"
 #include "ngrc/core/plants/henon.hpp"
 #include "ngrc/core/random.hpp"
@@ -536,123 +533,6 @@ TEST(PredictionNrmse, AnExactFitIsAtRoundingLevel) {
   const auto fit = ngrc::fit_ridge(d.train.features, d.train.targets, 0.0);
   ASSERT_TRUE(fit.ok());
   EXPECT_LT(ngrc::prediction_nrmse(fit.weights, d.test.features, d.test.targets).pooled, 1e-14);
-}
-
-}  // namespace
-
-// ---- the small-design path ----------------------------------------------------------
-
-namespace {
-
-// The paper's 10 x 7 fit allocates only its result: the weights (1 x 7) and
-// the training residual of prediction_rmse; the design, its QR (and the QR's
-// permutation and work vectors), R^-1 and the solve's temporaries live in
-// fixed-max-size storage. The general path allocates each of those.
-TEST(SmallFit, TheHenonFitAllocatesOnlyTheWeightsAndTheResidual) {
-  if (!kHeapCounting) GTEST_SKIP() << kHeapCountingOff;
-  const auto data = henon_data(10, 0, 3);
-  ASSERT_EQ(data.train.features.rows(), 7);
-  ASSERT_EQ(data.train.features.cols(), 10);
-  for (const double alpha : {0.0, 1e-6}) {
-    const long before = g_heap.load();
-    const auto fit = ngrc::fit_ridge(data.train.features, data.train.targets, alpha);
-    const long small = g_heap.load() - before;
-    const auto general = ngrc::fit_ridge_general(data.train.features, data.train.targets, alpha);
-    const long heap = g_heap.load() - before - small;
-    ASSERT_TRUE(fit.ok());
-    EXPECT_EQ(small, 2) << "alpha " << alpha;
-    EXPECT_GT(heap, 8) << "alpha " << alpha;
-    EXPECT_TRUE((fit.weights.array() == general.weights.array()).all());
-  }
-}
-
-// Just inside and just outside every limit of the small path the result is
-// the general path's, bit for bit (outside, fit_ridge is the general path).
-TEST(SmallFit, EveryLimitGivesTheGeneralFit) {
-  const Eigen::Index limits[][3] = {
-      {ngrc::kSmallFitFeatures, ngrc::kSmallFitSamples, ngrc::kSmallFitOutputs},
-      {ngrc::kSmallFitFeatures + 1, ngrc::kSmallFitSamples, 1},
-      {ngrc::kSmallFitFeatures, ngrc::kSmallFitSamples + 1, 1},
-      {3, 20, ngrc::kSmallFitOutputs + 1}};
-  std::uint64_t seed = 11;
-  for (const auto& [n, m, d] : limits) {
-    const Eigen::MatrixXd features = gaussian(static_cast<int>(n), static_cast<int>(m), seed++);
-    const Eigen::MatrixXd targets = gaussian(static_cast<int>(d), static_cast<int>(m), seed++);
-    for (const double alpha : {0.0, 0.25}) {
-      const auto fit = ngrc::fit_ridge(features, targets, alpha);
-      const auto general = ngrc::fit_ridge_general(features, targets, alpha);
-      ASSERT_TRUE(fit.ok()) << n << " x " << m;
-      EXPECT_TRUE((fit.weights.array() == general.weights.array()).all()) << n << " x " << m;
-      EXPECT_EQ(fit.condition_number, general.condition_number) << n << " x " << m;
-      EXPECT_EQ(fit.train_rmse, general.train_rmse) << n << " x " << m;
-    }
-  }
-}
-
-}  // namespace
-
-// ---- the alpha search on large designs ------------------------------------------------
-
-namespace {
-
-// select_alpha takes fit_ridge's blocked path (R streamed, no copy of the
-// design) from kBlockedFitValues on. The same least-squares problem just
-// below the threshold (64 x 16383) and just above it (the same samples plus
-// one zero sample, a zero row of the design that changes neither R nor
-// Q^T Y^T) must give the same search: test RMSE to 1e-12 (rounding, kappa
-// ~ 1), alpha to 1e-5 (the optimum of a smooth bowl located from RMSEs equal
-// to rounding), weights to 1e-12 of those of the pivoted fit at the same
-// alpha. The test targets are 0.8 times the
-// training relation, so shrinkage helps and the optimum is an interior
-// alpha > 0; with test targets of the same relation and no noise, alpha = 0
-// wins and the fit is fit_ridge's (the blocked fit above), bit for bit.
-TEST(SelectAlphaLarge, TheBlockedPathAgreesWithThePivotedOneAtTheThreshold) {
-  constexpr int kN = 64;
-  const int below = static_cast<int>(ngrc::kBlockedFitValues / kN) - 1;
-  const Eigen::MatrixXd features = gaussian(kN, below, 5);
-  const Eigen::RowVectorXd w = gaussian(1, kN, 6);
-  const Eigen::MatrixXd noise = 0.5 * gaussian(1, below, 7);
-  const Eigen::MatrixXd targets = w * features + noise;
-  Eigen::MatrixXd features_up = Eigen::MatrixXd::Zero(kN, below + 1);
-  Eigen::MatrixXd targets_up = Eigen::MatrixXd::Zero(1, below + 1);
-  features_up.leftCols(below) = features;
-  targets_up.leftCols(below) = targets;
-  ASSERT_LT(features.size(), ngrc::kBlockedFitValues);
-  ASSERT_GE(features_up.size(), ngrc::kBlockedFitValues);
-  const Eigen::MatrixXd test_features = gaussian(kN, 50, 8);
-
-  // The optimum shrinks by 0.8: alpha ~ sigma^2 / 4 ~ M / 4.
-  ngrc::AlphaSearchOptions options;
-  options.alpha_max = 1e6;
-  const Eigen::MatrixXd shrunk = 0.8 * w * test_features;
-  const auto a = ngrc::select_alpha(features, targets, test_features, shrunk, options);
-  const auto b = ngrc::select_alpha(features_up, targets_up, test_features, shrunk, options);
-  ASSERT_TRUE(a.fit.ok());
-  ASSERT_TRUE(b.fit.ok());
-  EXPECT_GT(a.alpha, 10.0);
-  EXPECT_LT(a.alpha, 1e6);
-  EXPECT_NEAR(b.alpha, a.alpha, 1e-5 * a.alpha);
-  EXPECT_NEAR(b.test_rmse, a.test_rmse, 1e-12 * a.test_rmse);
-  // The alphas differ at the golden section's last bracket (~1e-8), which
-  // moves W by that times dW/dlog(alpha) ~ |W|: compare b's weights with the
-  // pivoted fit at b's own alpha instead (rounding, kappa ~ 1).
-  const auto at_b = ngrc::fit_ridge(features, targets, b.alpha);
-  EXPECT_LT((b.fit.weights - at_b.weights).cwiseAbs().maxCoeff(),
-            1e-12 * at_b.weights.cwiseAbs().maxCoeff());
-  EXPECT_EQ(b.fit.rank, kN);
-  EXPECT_EQ(b.fit.samples, below + 1);
-
-  const Eigen::MatrixXd exact = w * features;
-  Eigen::MatrixXd exact_up = Eigen::MatrixXd::Zero(1, below + 1);
-  exact_up.leftCols(below) = exact;
-  const Eigen::MatrixXd exact_test = w * test_features;
-  const auto c = ngrc::select_alpha(features_up, exact_up, test_features, exact_test);
-  const auto direct = ngrc::fit_ridge(features_up, exact_up, 0.0);
-  ASSERT_EQ(c.alpha, 0.0);
-  EXPECT_TRUE((c.fit.weights.array() == direct.weights.array()).all());
-  EXPECT_EQ(c.fit.condition_number, direct.condition_number);
-  EXPECT_EQ(c.fit.train_rmse, direct.train_rmse);
-  EXPECT_LT((c.fit.weights - w).cwiseAbs().maxCoeff(), 1e-13);
 }
 
 }  // namespace

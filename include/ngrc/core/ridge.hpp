@@ -93,31 +93,11 @@ struct RidgeFit {
 /// fits (n = 7) stay far below it.
 inline constexpr Eigen::Index kBlockedFitValues = Eigen::Index{1} << 20;
 
-/// Small designs, n <= kSmallFitFeatures, M <= kSmallFitSamples and d_out <=
-/// kSmallFitOutputs, are fitted in fixed-max-size storage (the stacked design
-/// has at most 64 + 16 rows): the same pivoted QR with the same operations in
-/// the same order, so bit for bit fit_ridge_general's result, without heap
-/// memory for the design, its QR and R^-1 (the result's weights and the
-/// training residual remain). The paper's fits (7 features, 10 or 50
-/// samples) and every small spec of the sweeps are inside; the 10 KiB each of
-/// design and QR stay well within a thread's stack.
-inline constexpr Eigen::Index kSmallFitFeatures = 16;
-inline constexpr Eigen::Index kSmallFitSamples = 64;
-inline constexpr Eigen::Index kSmallFitOutputs = 8;
-
 /// The ridge fit of `targets` (d_out x M) on `features` (n x M). Throws
 /// InputError for a negative or non-finite alpha or mismatched sizes. At
-/// kBlockedFitValues or more it is fit_ridge_blocked; small designs (see
-/// kSmallFitFeatures) use fixed-max-size storage; the result is always
-/// fit_ridge_general's, bit for bit.
+/// kBlockedFitValues or more it is fit_ridge_blocked.
 [[nodiscard]] RidgeFit fit_ridge(const Eigen::MatrixXd& features, const Eigen::MatrixXd& targets,
                                  double alpha);
-
-/// fit_ridge without the small-design path: heap storage of any size (and
-/// fit_ridge_blocked from kBlockedFitValues on). The reference of the
-/// small path's bit-identity test and benchmark.
-[[nodiscard]] RidgeFit fit_ridge_general(const Eigen::MatrixXd& features,
-                                         const Eigen::MatrixXd& targets, double alpha);
 
 /// The same fit for large designs (see the top of this file): the stacked
 /// design streamed in blocks of `block_rows` rows (0: max(4 n, 1024))
@@ -205,11 +185,6 @@ struct AlphaSearchResult {
 /// answer are skipped: the rest of the grid once the RMSE reaches its floor
 /// (the part of the test targets no filter reaches), and the refinement once
 /// its bracket is a single double.
-///
-/// Designs of kBlockedFitValues or more values are factored as in
-/// fit_ridge_blocked: the rows streamed into R_s (n x n) and Q_s^T Y^T, then
-/// the pivoted QR of R_s stands for the QR above, so the search holds no copy
-/// of the design.
 ///
 /// The returned fit: at alpha = 0, fit_ridge's (the same QR, bit for bit); at
 /// alpha > 0 the weights from the SVD, the rank of the stacked design by
