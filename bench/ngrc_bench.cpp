@@ -16,7 +16,6 @@
 
 #include "allocation_counter.hpp"
 
-#include "ngrc/core/ziggurat.hpp"
 #include "ngrc/ngrc.hpp"
 
 namespace {
@@ -265,7 +264,7 @@ void BM_RefStepScalar(benchmark::State& state) {
 BENCHMARK(BM_RefStepScalar<false>)->Name("BM_RefStepScalar");
 BENCHMARK(BM_RefStepScalar<true>)->Name("BM_RefStepScalar/noise");
 
-enum class RefNoise { none, polar, ziggurat };
+enum class RefNoise { none, polar };
 
 template <RefNoise Noise>
 void BM_RefStepBatched(benchmark::State& state) {
@@ -317,12 +316,6 @@ void BM_RefStepBatched(benchmark::State& state) {
         xs[l] += rng[l].normal(sx[l]);
         ys[l] += rng[l].normal(sy[l]);
       }
-    } else if constexpr (Noise == RefNoise::ziggurat) {
-      const auto& zig = ngrc::ZigguratNormal::instance();
-      for (std::size_t l = 0; l < n; ++l) {
-        xs[l] += sx[l] * zig(rng[l]);
-        ys[l] += sy[l] * zig(rng[l]);
-      }
     }
     for (std::size_t l = 0; l < n; ++l) {
       alive[l] &= static_cast<unsigned char>(std::abs(xs[l]) <= 1e3 && std::abs(ys[l]) <= 1e3);
@@ -340,13 +333,9 @@ BENCHMARK(BM_RefStepBatched<RefNoise::polar>)
     ->Name("BM_RefStepBatched/noise")
     ->Arg(256)
     ->Arg(10500);
-BENCHMARK(BM_RefStepBatched<RefNoise::ziggurat>)
-    ->Name("BM_RefStepBatched/ziggurat")
-    ->Arg(256)
-    ->Arg(10500);
 
-// One standard normal: Rng::normal (Marsaglia polar, today's stream) against
-// the ziggurat (ziggurat.hpp), summed so that the draws depend on nothing.
+// One standard normal: Rng::normal (Marsaglia polar), summed so that the
+// draws depend on nothing.
 void BM_NormalPolar(benchmark::State& state) {
   ngrc::Rng rng(1);
   double sum = 0.0;
@@ -354,15 +343,6 @@ void BM_NormalPolar(benchmark::State& state) {
   benchmark::DoNotOptimize(sum);
 }
 BENCHMARK(BM_NormalPolar);
-
-void BM_NormalZiggurat(benchmark::State& state) {
-  ngrc::Rng rng(1);
-  const auto& zig = ngrc::ZigguratNormal::instance();
-  double sum = 0.0;
-  for (auto _ : state) sum += zig(rng);
-  benchmark::DoNotOptimize(sum);
-}
-BENCHMARK(BM_NormalZiggurat);
 
 // The library's batched closed loop (batch_closed_loop.hpp) on the paper's
 // spec: B trajectories P_U1 -> P_U2 of 150 steps with gains -0.9..0.9, run in
