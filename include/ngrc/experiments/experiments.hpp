@@ -341,6 +341,30 @@ struct PredictionSweepResult {
 [[nodiscard]] PredictionSweepResult run_prediction_sweep(const PredictionSweepConfig& config,
                                                          const MonteCarloOptions& mc);
 
+/// Whether two sweeps draw the same datasets: equal in everything but the
+/// name, the alpha search, report_m_train and the reading of the noise, where
+/// process and process_clean_test (noise in the map) count as equal and
+/// measurement (a clean map) as different. Same seed, seed_stream, trials,
+/// plant, features, sigmas, M_train range and [training] options give the
+/// same dataset for trial t at grid point g.
+[[nodiscard]] bool same_prediction_data(const PredictionSweepConfig& a,
+                                        const PredictionSweepConfig& b);
+
+/// The configs partitioned by same_prediction_data: indices into `configs`,
+/// each group ascending, groups in the order of their first member.
+[[nodiscard]] std::vector<std::vector<std::size_t>> prediction_sweep_groups(
+    std::span<const PredictionSweepConfig> configs);
+
+/// Runs every config, sharing the data draw within each group of
+/// prediction_sweep_groups: every dataset is generated once and each reading
+/// of the group is evaluated on it (its own test targets or measurement
+/// noise, its own alpha search). results[i] is bit-identical to
+/// run_prediction_sweep(configs[i], mc). Groups run one after the other, each
+/// in one run_trials (mc.progress counts the trials of one group at a time);
+/// once cancelled, every remaining result is cancelled.
+[[nodiscard]] std::vector<PredictionSweepResult> run_prediction_sweeps(
+    std::span<const PredictionSweepConfig> configs, const MonteCarloOptions& mc);
+
 // -------------------------------------------------------- control_task --
 
 struct ControlTaskConfig {
@@ -460,12 +484,29 @@ struct NoiseSweepResult {
   [[nodiscard]] bool ok() const { return status == ExperimentStatus::completed; }
 };
 
+/// How run_noise_sweep runs the closed loops. Both ways give the same result
+/// bit for bit, for every thread count and block size.
+struct NoiseSweepEngine {
+  /// true: every trial's model is trained first (in parallel, one Trainer per
+  /// thread), then all runs go through one BatchClosedLoop, its blocks in
+  /// parallel; false: each trial trains and runs run_closed_loop on its own.
+  bool batched = true;
+  std::size_t block = 256;  ///< trajectories per block of the batch (>= 1)
+};
+
+/// Trial t at (sigma_d, K) trains a model from seed derive_seed(s, {0}) (s
+/// the trial's Monte-Carlo seed), perturbs it by dW (model_error > 0) from
+/// derive_seed(s, {2}) and runs the loop with noise from derive_seed(s, {1});
+/// a perturbed W_u the controller cannot act through is a failed run.
+/// Progress counts 2 x trials: the trainings, then the runs.
+///
 /// Fails (status failed) if the model of any trial cannot be trained: such a
 /// trial is not a control run, and counting it as a failed run would bias
 /// the failure rate. The levels are still filled (those trials counted as
 /// failures) for inspection.
 [[nodiscard]] NoiseSweepResult run_noise_sweep(const NoiseSweepConfig& config,
-                                               const MonteCarloOptions& mc);
+                                               const MonteCarloOptions& mc,
+                                               const NoiseSweepEngine& engine = {});
 
 // ------------------------------------------------------------ forecast --
 
