@@ -1,8 +1,11 @@
 #include "ngrc/core/train.hpp"
 
 #include <fmt/format.h>
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "ngrc/core/error.hpp"
 #include "ngrc/core/random.hpp"
@@ -69,23 +72,61 @@ void TrainOptions::validate(const Plant& plant) const {
 namespace {
 
 // The bound of the top of train.hpp, for simulated and recorded data alike
-// (`sigma` empty: no known noise).
+// (`sigma` empty: no known noise). `train` is the training design (n x M),
+// `scored` and `targets` the samples the NRMSE is taken on: the held-out ones,
+// or the training ones themselves (`held_out` false).
 double warning_bound(const FeatureSpec& features, const std::vector<double>& sigma,
-                     int train_points, double nrmse_warning, const Eigen::MatrixXd& targets) {
-  double noise = 0.0;
-  if (!sigma.empty() && targets.size() > 0) {
-    const Eigen::VectorXd mean = targets.rowwise().mean();
-    const double spread = (targets.colwise() - mean).squaredNorm();
-    double noise2 = 0.0;
-    for (std::size_t q = 0; q < features.outputs.size(); ++q) {
-      const auto k = static_cast<std::size_t>(features.outputs[q]);
-      if (k < sigma.size()) noise2 += static_cast<double>(targets.cols()) * sigma[k] * sigma[k];
+                     double nrmse_warning, const Eigen::MatrixXd& train,
+                     const Eigen::MatrixXd& scored, const Eigen::MatrixXd& targets, bool held_out) {
+  // sigma_q^2 of output q: its state component's process noise (0 if none).
+  auto noise2 = [&](std::size_t q) {
+    const auto k = static_cast<std::size_t>(features.outputs[q]);
+    return k < sigma.size() ? sigma[k] * sigma[k] : 0.0;
+  };
+  double s2_max = 0.0;
+  for (std::size_t q = 0; q < features.outputs.size(); ++q) s2_max = std::max(s2_max, noise2(q));
+  if (!(s2_max > 0.0) || targets.size() == 0) return nrmse_warning;
+  const Eigen::VectorXd mean = targets.rowwise().mean();
+  const double spread = (targets.colwise() - mean).squaredNorm();
+  if (!(spread > 0.0)) return nrmse_warning;
+
+  // The weights a_j of SSR_q / sigma_q^2 = sum_j a_j z_j^2: held out, 1 + nu_j
+  // for the min(n, M_test) largest eigenvalues nu_j of G^-1 G_test and 1 for
+  // the other samples; on the training samples, 1 for every sample.
+  const Eigen::Index m = targets.cols();
+  std::vector<double> a(static_cast<std::size_t>(m), 1.0);
+  if (held_out) {
+    const Eigen::MatrixXd gram = train * train.transpose();
+    const Eigen::LLT<Eigen::MatrixXd> llt(gram);
+    // A Gram matrix that is not numerically positive definite (the design's
+    // condition number beyond ~1e8) puts no bound on the noise's effect.
+    if (llt.info() != Eigen::Success) return std::numeric_limits<double>::infinity();
+    // C = L^-1 G_test L^-T has the eigenvalues of G^-1 G_test.
+    Eigen::MatrixXd c = llt.matrixL().solve(scored);
+    c = (c * c.transpose()).eval();
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(c, Eigen::EigenvaluesOnly);
+    const Eigen::VectorXd& nu = eig.eigenvalues();  // ascending
+    const Eigen::Index top = std::min(nu.size(), m);
+    for (Eigen::Index j = 0; j < top; ++j) {
+      a[static_cast<std::size_t>(j)] += std::max(0.0, nu(nu.size() - 1 - j));
     }
-    noise = spread > 0.0 ? std::sqrt(noise2 / spread) : 0.0;
   }
-  const double n = features.total_dim();
-  const double growth = std::sqrt(1.0 + n / std::max(1, train_points));
-  return std::max(nrmse_warning, 3.0 * growth * noise);
+  // Laurent & Massart's bound over b = sigma_q^2 a_j (all outputs, samples).
+  double sum = 0.0;
+  double sum2 = 0.0;
+  double top = 0.0;
+  for (std::size_t q = 0; q < features.outputs.size(); ++q) {
+    const double v = noise2(q);
+    for (const double aj : a) {
+      const double b = v * aj;
+      sum += b;
+      sum2 += b * b;
+      top = std::max(top, b);
+    }
+  }
+  const double x = std::log(1.0 / kWarningFalseAlarm);
+  const double ssr = sum + 2.0 * std::sqrt(sum2 * x) + 2.0 * top * x;
+  return std::max(nrmse_warning, std::sqrt(ssr / spread));
 }
 
 // How the samples in result.data.train/test are fitted and scored.
@@ -95,7 +136,6 @@ struct FitSettings {
   bool auto_alpha;
   const AlphaSearchOptions& alpha_search;
   const std::vector<double>& noise_sigma;  // for the warning bound
-  int train_points;                        // M_train of the bound
   double nrmse_warning;
 };
 
@@ -131,9 +171,9 @@ bool fit_and_score(const FitSettings& settings, TrainResult& result) {
     result.test_nrmse = prediction_nrmse(result.fit.weights, test.features, test.targets);
   const bool held_out = result.test_nrmse.has_value();
   const double score = held_out ? result.test_nrmse->pooled : result.train_nrmse->pooled;
-  const double bound =
-      warning_bound(settings.features, settings.noise_sigma, settings.train_points,
-                    settings.nrmse_warning, held_out ? test.targets : train.targets);
+  const double bound = warning_bound(
+      settings.features, settings.noise_sigma, settings.nrmse_warning, train.features,
+      held_out ? test.features : train.features, held_out ? test.targets : train.targets, held_out);
   if (!(score <= bound)) {
     result.warning = fmt::format(
         "the {} one-step NRMSE is {:.3g}, above {:.3g}: the features do not represent the "
@@ -157,9 +197,11 @@ void record_fit(const TrainResult& result, bool auto_alpha, TrainingInfo& info) 
 
 }  // namespace
 
-double nrmse_warning_bound(const TrainOptions& options, const Eigen::MatrixXd& targets) {
-  return warning_bound(options.features, options.data.noise_sigma, options.data.train_points,
-                       options.nrmse_warning, targets);
+double nrmse_warning_bound(const TrainOptions& options, const TrainingData& data) {
+  const bool held_out = data.test.size() > 0;
+  const Dataset& scored = held_out ? data.test : data.train;
+  return warning_bound(options.features, options.data.noise_sigma, options.nrmse_warning,
+                       data.train.features, scored.features, scored.targets, held_out);
 }
 
 FeatureSpec default_feature_spec(const Plant& plant) {
@@ -226,7 +268,6 @@ TrainResult& Trainer::train(std::uint64_t seed) {
                              options_.auto_alpha,
                              options_.alpha_search,
                              options_.data.noise_sigma,
-                             options_.data.train_points,
                              options_.nrmse_warning};
   if (!fit_and_score(settings, result)) return result;
 
@@ -332,13 +373,9 @@ TrainResult train_from_segments(std::vector<TrainingSegment> segments,
   split_off_training(all, train_points, result.data.train);
 
   static const std::vector<double> no_noise;
-  const FitSettings settings{spec,
-                             options.alpha,
-                             options.auto_alpha,
-                             options.alpha_search,
-                             no_noise,
-                             static_cast<int>(train_points),
-                             options.nrmse_warning};
+  const FitSettings settings{
+      spec,     options.alpha,        options.auto_alpha, options.alpha_search,
+      no_noise, options.nrmse_warning};
   if (!fit_and_score(settings, result)) return result;
 
   TrainingInfo info;

@@ -3,10 +3,13 @@
 #include "ngrc/core/train.hpp"
 
 #include <gtest/gtest.h>
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <vector>
 
 #include "ngrc/core/error.hpp"
 #include "ngrc/core/plants/henon.hpp"
@@ -239,7 +242,13 @@ TEST(TrainModel, HenonWithThePapersFeaturesDoesNotWarn) {
 
 // Process noise sigma_d = 1e-2 leaves a held-out NRMSE of about sigma_d /
 // std(x) ~ 0.014 with the exact features: above the default threshold, but
-// explained by the noise, so no warning.
+// explained by the noise, so no warning. The noise allowance (train.hpp) has a
+// false-alarm probability of at most kWarningFalseAlarm = 1e-6 per model, so
+// at most 3e-5 for the 30 models here. M_train = 10 with n = 7 features is
+// where the design matters: on the ziggurat stream seeds 1 and 3 give
+// held-out NRMSEs of 4.1 and 8.8 times the noise's own (nearly singular Gram
+// matrices), which the earlier allowance, 3 sqrt(1 + n / M_train) = 3.9
+// times the noise's NRMSE (from n and M_train alone), flagged.
 TEST(TrainModel, ProcessNoiseDoesNotWarnSpuriously) {
   for (const double sigma : {1e-4, 1e-2}) {
     for (const int m_train : {10, 30, 1000}) {
@@ -256,6 +265,81 @@ TEST(TrainModel, ProcessNoiseDoesNotWarnSpuriously) {
         if (sigma == 1e-2) EXPECT_GT(r.test_nrmse->pooled, o.nrmse_warning);
       }
     }
+  }
+}
+
+// The noise allowance recomputed from its formula (train.hpp) by other
+// means: the eigenvalues nu of G^-1 G_test from Eigen's generalized solver
+// (train.cpp uses a Cholesky factor and a symmetric solver), and the
+// Laurent-Massart bound sum b + 2 |b|_2 sqrt(x) + 2 |b|_inf x over the
+// weights b_j = sigma^2 (1 + nu_j) for the n largest and sigma^2 for the
+// other held-out samples. Both agree to rounding times the condition of G
+// (at most ~1e8 here, relative 1e-6). Without test samples every weight is
+// sigma^2 (M_train of them).
+TEST(TrainModel, TheNoiseAllowanceIsTheBoundOfTheDesign) {
+  const double sigma = 1e-2;
+  const double x = std::log(1.0 / ngrc::kWarningFalseAlarm);
+  auto allowance = [&](const std::vector<double>& b, const Eigen::MatrixXd& y) {
+    double sum = 0.0, sum2 = 0.0, top = 0.0;
+    for (const double v : b) {
+      sum += v;
+      sum2 += v * v;
+      top = std::max(top, v);
+    }
+    const double spread = (y.array() - y.mean()).square().sum();
+    return std::sqrt((sum + 2.0 * std::sqrt(sum2 * x) + 2.0 * top * x) / spread);
+  };
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    TrainOptions o;
+    o.data.test_points = 200;
+    o.data.noise_sigma = {sigma, sigma};
+    o.seed = seed;
+    const auto r = ngrc::train_model(kHenon, o);
+    ASSERT_TRUE(r.ok());
+    const Eigen::MatrixXd& f = r.data.train.features;
+    const Eigen::MatrixXd& ft = r.data.test.features;
+    const Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> eig(
+        ft * ft.transpose(), f * f.transpose(), Eigen::EigenvaluesOnly);
+    ASSERT_EQ(eig.info(), Eigen::Success);
+    std::vector<double> b(200, sigma * sigma);
+    for (Eigen::Index j = 0; j < eig.eigenvalues().size(); ++j) {
+      b[static_cast<std::size_t>(j)] *= 1.0 + eig.eigenvalues()(j);
+    }
+    const double expected = allowance(b, r.data.test.targets);
+    const double bound = ngrc::nrmse_warning_bound(o, r.data);
+    EXPECT_NEAR(bound, expected, 1e-6 * expected) << "seed " << seed;
+    EXPECT_GT(bound, o.nrmse_warning);  // the noise term decides here
+    EXPECT_LE(r.test_nrmse->pooled, bound);
+    // Scored on the training samples.
+    ngrc::TrainingData train_only = r.data;
+    train_only.test = {};
+    const std::vector<double> ones(10, sigma * sigma);
+    EXPECT_NEAR(ngrc::nrmse_warning_bound(o, train_only), allowance(ones, r.data.train.targets),
+                1e-12 * allowance(ones, r.data.train.targets));
+  }
+  // No noise: the threshold alone.
+  TrainOptions o;
+  o.data.test_points = 50;
+  const auto r = ngrc::train_model(kHenon, o);
+  EXPECT_EQ(ngrc::nrmse_warning_bound(o, r.data), o.nrmse_warning);
+}
+
+// The allowance follows the noise, not a missing term: Lozi with monomials
+// (held-out NRMSE ~0.1) under sigma_d = 1e-3 (allowance ~5e-3 at M_train =
+// 200 and 6 features) still warns.
+TEST(TrainModel, LoziWithMonomialsWarnsUnderProcessNoise) {
+  const auto plant = lozi();
+  TrainOptions o;
+  o.features = ngrc::default_feature_spec(*plant);
+  o.data.train_points = 200;
+  o.data.test_points = 200;
+  o.data.noise_sigma = {1e-3, 1e-3};
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    o.seed = seed;
+    const auto r = ngrc::train_model(*plant, o);
+    ASSERT_TRUE(r.ok()) << r.brief_report();
+    EXPECT_TRUE(r.warning.has_value()) << "seed " << seed << ": " << r.brief_report();
+    EXPECT_LT(ngrc::nrmse_warning_bound(o, r.data), 0.5 * r.test_nrmse->pooled);
   }
 }
 

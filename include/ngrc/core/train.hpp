@@ -7,17 +7,40 @@
 // system (e.g. the Lozi map's |x| with monomials only) when the held-out
 // pooled NRMSE exceeds
 //
-//     bound = max( nrmse_warning,  3 sqrt(1 + n / M_train) * NRMSE_noise ),
+//     bound = max( nrmse_warning,  sqrt(SSR_noise / sum_q,j (Y_qj - mean_q)^2) ),
 //
-// where NRMSE_noise = sqrt( sum_q M sigma_d,q^2 / sum_q,j (Y_qj - mean_q)^2 )
-// is the NRMSE the process noise alone leaves (sigma_d,q of output q; 0
-// without noise), and sqrt(1 + n / M_train) the growth of a least-squares
-// fit's held-out error with n features on M_train points. The default
-// nrmse_warning = 1e-2 is twelve orders above rounding (an exact model scores
-// ~1e-15) and well below a missing term (Lozi with monomials: ~0.1). Without
-// held-out samples the training NRMSE is tested against the same bound: it
+// where SSR_noise is what the process noise alone can give the sum of squared
+// held-out residuals, up to a false-alarm probability kWarningFalseAlarm
+// (0 without noise). Its derivation: with exact features and a least-squares
+// fit, the training targets are Y = W O + d and the held-out ones Y_t = W O_t
+// + d_t, with d of output q i.i.d. N(0, sigma_d,q^2) and independent of the
+// sample's own features. The fitted weights miss W by delta = d O^T G^-1 (G =
+// O O^T, the training Gram matrix), so the held-out residuals d_t - delta O_t
+// of output q are, given the designs, Gaussian with covariance sigma_d,q^2
+// (I + O_t^T G^-1 O_t). Hence SSR_q / sigma_d,q^2 = sum_j a_j z_j^2 with z_j
+// i.i.d. N(0, 1) and a_j = 1 + nu_j, nu_j the eigenvalues of O_t^T G^-1 O_t
+// (those of G^-1 O_t O_t^T and zeros). Laurent & Massart (2000, Lemma 1)
+// bound such a sum for b = (sigma_d,q^2 a_j over q, j):
+//
+//     P( SSR > sum b + 2 |b|_2 sqrt(x) + 2 |b|_inf x ) <= e^-x,
+//
+// and x = ln(1 / kWarningFalseAlarm) gives SSR_noise. The nu_j carry the
+// design: with M_train close to the n features G is nearly singular and the
+// noise alone moves the weights far (the held-out error grows as n / (M_train
+// - n) on average, with heavy tails), which a bound from n and M_train alone
+// cannot follow. Ridge (alpha > 0) shrinks the noise's part of delta (its
+// covariance is below the least-squares one), so the bound still holds for
+// it; the ridge's own bias alpha W is not in it. The samples of one
+// trajectory are not independent of the earlier noise, so "given the
+// designs" is a first-order statement. A training design whose Gram matrix
+// is not numerically positive definite (condition number beyond ~1e8) bounds
+// nothing: no warning then under noise. Without held-out samples the training
+// NRMSE is tested with a_j = 1 for every training sample (the residuals
+// (I - H) d have covariance below sigma_d^2 I): the training NRMSE
 // underestimates the held-out error, so exceeding the bound is conclusive,
-// staying below it is not.
+// staying below it is not. The default nrmse_warning = 1e-2 is twelve orders
+// above rounding (an exact model scores ~1e-15) and well below a missing term
+// (Lozi with monomials: ~0.1).
 #pragma once
 
 #include <array>
@@ -86,10 +109,14 @@ struct TrainResult {
   [[nodiscard]] std::string brief_report() const;
 };
 
+/// The false-alarm probability of the quality warning under process noise
+/// (see the top of this file), per trained model.
+inline constexpr double kWarningFalseAlarm = 1e-6;
+
 /// The pooled NRMSE above which the features count as not representing the
-/// system (see the top of this file). `targets` are the samples scored.
-[[nodiscard]] double nrmse_warning_bound(const TrainOptions& options,
-                                         const Eigen::MatrixXd& targets);
+/// system (see the top of this file), for the model fitted on data.train and
+/// scored on data.test (on data.train when there is no test sample).
+[[nodiscard]] double nrmse_warning_bound(const TrainOptions& options, const TrainingData& data);
 
 /// The features spec the paper uses for `plant`: all state components
 /// observed, component 0 predicted, k = 1, order {2}, c = 1. For a plant with
