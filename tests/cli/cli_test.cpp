@@ -870,8 +870,14 @@ TEST_F(CliTest, LongTrainingSetsWorkAndThePapersRuleIsAFlag) {
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_GT(json_of(r)["training"]["restarts"].get<int>(), 0);
   EXPECT_EQ(count_of(r.err, "warning"), 0U) << r.err;
+  // The paper's rule gives up after 1e5 escapes. The restarts until one
+  // trajectory of M points stays in the region are geometric, with mean 47,
+  // 2516, 80585 for M = 50, 100, 150 (measured over 60, 60, 30 seeds): at M =
+  // 150 a kept trajectory within 1e5 restarts has probability 71 % (the polar
+  // stream failed there by chance). The mean grows by >= 32 per 50 points, so
+  // at M = 300 it is >= 2.6e9 and P(no error) <= 1e5 / 2.6e9 ~ 4e-5.
   expect_error(
-      run_cli({"train", "--points", "150", "--on-escape", "discard", "--out", path("d.json")}), 1,
+      run_cli({"train", "--points", "300", "--on-escape", "discard", "--out", path("d.json")}), 1,
       {"100001 trajectories escaped"});
 }
 

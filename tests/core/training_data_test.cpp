@@ -8,6 +8,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <cmath>
+#include <ios>
 #include <stdexcept>
 #include <vector>
 
@@ -453,19 +454,22 @@ TEST(TrainingSegments, GeneratedDataAreTheUnionOfTheSegments) {
 }
 
 // The paper's rule (on_escape = discard) keeps the random stream of the code
-// before segments existed: these weights were recorded from it (commit
-// cb00cdc) and must stay bit-identical.
+// before segments existed. These values pin that stream: they are regression
+// values, not derived ones, recorded from this code with Rng::normal the
+// ziggurat (random.hpp; the polar method's values, recorded from commit
+// cb00cdc, were restarts 10368 / 139). They must stay bit-identical until the
+// generator changes again.
 TEST(TrainingSegments, DiscardReproducesThePapersStream) {
   // M_train = 100, M_test = 20, seed 7: the paper's features, then two taps
   // with process noise and the divergence test.
   const std::vector<double> paper{
-      0x1.0000000000004p+0,  0x1.0000000000002p+0,   0x1.09563fefc1ef9p-52, 0x1.ffffffffffffep-1,
-      -0x1.6666666666666p+0, -0x1.71ece05f466e4p-51, 0x1.647dd92545793p-49};
+      0x1.0000000000001p+0,  0x1.fffffffffffffp-1,   0x1.0f01c7d6c41cfp-51, 0x1.0000000000002p+0,
+      -0x1.6666666666667p+0, -0x1.2921d59728396p-51, 0x1.4018690f793bdp-49};
   const std::vector<double> noisy{
-      0x1.006017de798e8p+0, 0x1.ffa0bd89fe1b7p-1,   0x1.10379052be323p-17, 0x1.d8c993690419cp-1,
-      0x1.8b0fd52a526d1p-6, -0x1.f6e51585985a1p-13, -0x1.666b0cf15b182p+0, -0x1.b1c0cd5d60fe7p-3,
-      0x1.031ece3faf332p-4, 0x1.306806400b21dp-12,  -0x1.7033378a8f0c3p+6, 0x1.b924687383811p+5,
-      0x1.6de4ad09b266fp-3, -0x1.0847d4a38e6a1p+3,  -0x1.bef4c2cb9f6aap-5, 0x1.ca370a055a5c7p-7};
+      0x1.0023d2477ca48p+0, 0x1.000ad400b23dep+0,   -0x1.62ee47fa3eccfp-11, 0x1.f8556a6ebae6bp-1,
+      0x1.493df11022751p-8, 0x1.cac7926de1925p-10,  -0x1.666d49a17386fp+0,  -0x1.7026db69417dfp-4,
+      0x1.b616d70c41f7fp-6, -0x1.cf6b40ed6ecd9p-12, -0x1.0922917d58d25p+7,  0x1.3e6efc733039dp+6,
+      0x1.285c772319cbep-3, -0x1.7e7b7ea90b77ep+3,  -0x1.66d34542c3d5ap-5,  0x1.72b9a0ae2fce4p-8};
   for (int variant = 0; variant < 2; ++variant) {
     SCOPED_TRACE("variant " + std::to_string(variant));
     ngrc::TrainOptions o;
@@ -482,14 +486,16 @@ TEST(TrainingSegments, DiscardReproducesThePapersStream) {
     }
     const auto r = ngrc::train_model(kHenon, o);
     ASSERT_TRUE(r.ok()) << r.brief_report();
-    EXPECT_EQ(r.data.restarts, variant == 0 ? 10368 : 139);
+    EXPECT_EQ(r.data.restarts, variant == 0 ? 4898 : 72);
     ASSERT_EQ(r.data.segments.size(), 1U);
     const auto& expected = variant == 0 ? paper : noisy;
     ASSERT_EQ(r.fit.weights.cols(), static_cast<Eigen::Index>(expected.size()));
     for (std::size_t j = 0; j < expected.size(); ++j) {
-      EXPECT_EQ(r.fit.weights(0, static_cast<Eigen::Index>(j)), expected[j]) << "weight " << j;
+      const double w = r.fit.weights(0, static_cast<Eigen::Index>(j));
+      EXPECT_EQ(w, expected[j]) << "weight " << j << ": " << std::hexfloat << w;
     }
-    EXPECT_EQ(*r.test_rmse, variant == 0 ? 0x1.6a0e40c7b9e7bp-51 : 0x1.dbf0adb7cf863p-11);
+    EXPECT_EQ(*r.test_rmse, variant == 0 ? 0x1.daa2fefaae1d8p-53 : 0x1.4317b1cdeabp-10)
+        << std::hexfloat << *r.test_rmse;
   }
 }
 
@@ -510,8 +516,13 @@ TEST(TrainingSegments, TheBoxOverridesTheRegionForStartsAndEscapes) {
     EXPECT_TRUE(box.contains(start));
   }
   // The same with the paper's rule: the one kept trajectory stays inside.
+  // Staying in this box is rare: the restarts until a trajectory of M points
+  // stays are geometric, with mean 1/p_M = 8, 34, 636, 6157, 63619 for M = 1
+  // .. 5 (measured over seeds 1-200, s.e. 7 %), so max_restarts = 1e5 fails
+  // with probability exp(-1e5 p_M): 21 % for M = 5 (which the polar stream
+  // passed by chance), e^-157 for M = 3.
   o.on_escape = ngrc::EscapeAction::discard;
-  o.train_points = 5;
+  o.train_points = 3;
   const auto kept = generate(o, 13);
   ASSERT_TRUE(kept.complete);
   expect_segments_follow_the_map(kept, box);

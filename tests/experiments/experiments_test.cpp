@@ -5,7 +5,9 @@
 #include "ngrc/experiments/experiments.hpp"
 
 #include <gtest/gtest.h>
+#include <Eigen/Eigenvalues>
 #include <cmath>
+#include <cstdint>
 #include <ostream>
 #include <string>
 
@@ -207,6 +209,23 @@ TEST(NoiseSweep, ModelErrorRaisesTheMinimum) {
   EXPECT_LT(ratio, 3.0);
 }
 
+// The eigenvalues nu_j of G^-1 G_test of a dataset (G = O O^T of its training
+// design, G_test of its held-out one), ascending. Given the designs, the
+// held-out residuals of a least-squares fit under process noise sigma are
+// N(0, sigma^2 (I + O_t^T G^-1 O_t)) (train.hpp), so M_test MSE / sigma^2 =
+// sum_j (1 + nu_j) z_j^2 + chi^2 with M_test - n degrees of freedom, and the
+// error against the noise-free targets M_test clean^2 / sigma^2 = sum_j nu_j
+// z_j^2 (z_j i.i.d. N(0, 1)). First order: the samples of one trajectory
+// depend on the earlier noise.
+Eigen::VectorXd leverage_eigenvalues(const ngrc::TrainingData& d) {
+  const Eigen::MatrixXd& f = d.train.features;
+  const Eigen::MatrixXd& ft = d.test.features;
+  const Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> eig(
+      ft * ft.transpose(), f * f.transpose(), Eigen::EigenvaluesOnly);
+  EXPECT_EQ(eig.info(), Eigen::Success);
+  return eig.eigenvalues().cwiseMax(0.0);
+}
+
 TEST(PredictionSweep, SharpDropThenNoiseLevel) {
   ngrc::PredictionSweepConfig config;
   config.trials = 10;
@@ -223,7 +242,40 @@ TEST(PredictionSweep, SharpDropThenNoiseLevel) {
   EXPECT_GT(few->rmse.mean, 10 * 1e-3);
   // Noisy test targets: the RMSE cannot fall below sigma; well identified, it is close.
   EXPECT_GT(many->rmse.mean, 0.9e-3);
-  EXPECT_LT(many->rmse.mean, 2.0e-3);
+  // The upper bound, from the trials' own designs (leverage_eigenvalues): the
+  // alpha search includes alpha = 0, so a trial's RMSE is at most the least
+  // squares one, sqrt(MSE_t), with E MSE_t = sigma^2 (1 + sum nu / M_test) and
+  // Var MSE_t = 2 sigma^4 (M_test - n + sum (1 + nu)^2) / M_test^2. E sqrt(X)
+  // <= sqrt(E X), and Var sqrt(X) <= Var X / E X (since (sqrt X - sqrt m)^2 =
+  // (X - m)^2 / (sqrt X + sqrt m)^2). The mean of the T = 10 trials is then
+  // below mu + 3 se, mu = mean_t sqrt(E MSE_t), se^2 = sum_t Var_t / T^2. The
+  // nu carry the heavy tail: M_train = 14 is twice the 7 weights, and a trial
+  // with a nearly singular design gives several sigma.
+  const double sigma = 1e-3;
+  const auto plant = config.plant.make();
+  const auto spec = ngrc::resolve_features(config.features, *plant);
+  double mu = 0.0;
+  double var = 0.0;
+  for (int t = 0; t < config.trials; ++t) {
+    ngrc::TrainingDataOptions options = config.training;
+    options.train_points = 14;
+    options.noise_sigma = {sigma, sigma};
+    // Grid point (sigma 0, M_train 14) is 14 - m_train_min.
+    ngrc::Rng rng(ngrc::derive_seed(
+        ngrc::trial_seed(config.seed, config.seed_stream, 14 - 3, static_cast<std::uint64_t>(t)),
+        {0}));
+    const auto data = ngrc::generate_training_data(*plant, spec, options, rng);
+    ASSERT_TRUE(data.complete);
+    const Eigen::VectorXd nu = leverage_eigenvalues(data);
+    const double m_test = data.test.size();
+    const double n = static_cast<double>(nu.size());
+    const double mse = sigma * sigma * (1.0 + nu.sum() / m_test);
+    const double mse_var = 2.0 * std::pow(sigma, 4) *
+                           (m_test - n + (1.0 + nu.array()).square().sum()) / (m_test * m_test);
+    mu += std::sqrt(mse) / config.trials;
+    var += mse_var / mse / (config.trials * config.trials);
+  }
+  EXPECT_LT(many->rmse.mean, mu + 3.0 * std::sqrt(var)) << "mu " << mu << ", se " << std::sqrt(var);
 }
 
 // One trial of each reading, recomputed here from the core: the dataset of
@@ -291,7 +343,29 @@ TEST(PredictionSweep, CleanTestReadingEqualsAnIndependentRecomputation) {
   const Scores at_noisy = scores(noisy.points.at(0).alpha.mean);
   EXPECT_NEAR(clean.points.at(0).rmse.mean, at_clean.clean, 1e-9 * at_clean.clean);
   EXPECT_NEAR(noisy.points.at(0).rmse.mean, at_noisy.noisy, 1e-9 * at_noisy.noisy);
-  EXPECT_LT(at_noisy.clean, 0.5e-3);
+  // The clean reading is the model error alone: M_test clean^2 / sigma^2 =
+  // sum_j nu_j z_j^2 given the designs (leverage_eigenvalues; the fit's alpha
+  // <= 2e-12 only shrinks the noise's part). Laurent & Massart (2000, Lemma
+  // 1): P(sum nu_j z_j^2 > sum nu + 2 |nu|_2 sqrt(x) + 2 max nu x) <= e^-x;
+  // x = ln 1e6. The ridge's own bias alpha (G + alpha)^-1 W adds at most
+  // alpha |G^-1|_2 |W|_2 sqrt(max eig G_test / M_test) to the RMS.
+  {
+    const double sigma = 1e-3;
+    const Eigen::VectorXd nu = leverage_eigenvalues(data);
+    const double x = std::log(1e6);
+    const double tail = nu.sum() + 2.0 * nu.norm() * std::sqrt(x) + 2.0 * nu.maxCoeff() * x;
+    const Eigen::MatrixXd& f = data.train.features;
+    const Eigen::MatrixXd& ft = data.test.features;
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> g(f * f.transpose(),
+                                                           Eigen::EigenvaluesOnly);
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> gt(ft * ft.transpose(),
+                                                            Eigen::EigenvaluesOnly);
+    const auto fit = ngrc::fit_ridge(data.train.features, data.train.targets, 0.0);
+    const double bias = noisy.points.at(0).alpha.mean / g.eigenvalues().minCoeff() *
+                        fit.weights.norm() * std::sqrt(gt.eigenvalues().maxCoeff() / m_test);
+    const double bound = sigma * std::sqrt(tail / m_test) + bias;
+    EXPECT_LT(at_noisy.clean, bound) << "sum nu " << nu.sum() << ", bias " << bias;
+  }
   EXPECT_NEAR(at_noisy.noisy * at_noisy.noisy,
               at_noisy.clean * at_noisy.clean + at_noisy.noise * at_noisy.noise,
               0.5 * at_noisy.noise * at_noisy.noise);
