@@ -357,8 +357,9 @@ double fit_rounding_bound(const ngrc::ControlTaskConfig& config, const Eigen::Ma
 
 // Acceptance (issue 7): Henon given as equations gives the built-in's
 // iteration counts for the paper's three control tasks (48/50/44 at K = 0.9)
-// and weights that agree to rounding (issue 7 said 1e-14; the bound is
-// fit_rounding_bound's, ~1e-13 for these fits). The paper's files draw the
+// and weights that agree to rounding: within fit_rounding_bound's sum, 4.6e-13
+// to 8.0e-13 for these fits (the differences are 0.8e-14 to 1.2e-14; issue 7's
+// "1e-14" was a magnitude, not a bound). The paper's files draw the
 // training starts from the built-in's trapping polygon, the equations plant
 // from its default box [-1, 1]^2, so the data differ; the counts agree anyway.
 // With the same training box for both (the polygon's bounding box) the data
