@@ -1,8 +1,8 @@
 #include "ngrc/core/train.hpp"
 
 #include <fmt/format.h>
-#include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
+#include <Eigen/QR>
+#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -96,20 +96,19 @@ double warning_bound(const FeatureSpec& features, const std::vector<double>& sig
   const Eigen::Index m = targets.cols();
   std::vector<double> a(static_cast<std::size_t>(m), 1.0);
   if (held_out) {
-    const Eigen::MatrixXd gram = train * train.transpose();
-    const Eigen::LLT<Eigen::MatrixXd> llt(gram);
-    // A Gram matrix that is not numerically positive definite (the design's
-    // condition number beyond ~1e8) puts no bound on the noise's effect.
-    if (llt.info() != Eigen::Success) return std::numeric_limits<double>::infinity();
-    // C = L^-1 G_test L^-T has the eigenvalues of G^-1 G_test.
-    Eigen::MatrixXd c = llt.matrixL().solve(scored);
-    c = (c * c.transpose()).eval();
-    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(c, Eigen::EigenvaluesOnly);
-    const Eigen::VectorXd& nu = eig.eigenvalues();  // ascending
-    const Eigen::Index top = std::min(nu.size(), m);
-    for (Eigen::Index j = 0; j < top; ++j) {
-      a[static_cast<std::size_t>(j)] += std::max(0.0, nu(nu.size() - 1 - j));
-    }
+    // With the column-pivoted QR O^T P = Q R of the training design, G = O O^T
+    // = P R^T R P^T, and G^-1 G_test is similar to B B^T, B = R^-T P^T O_test:
+    // the nu_j are the squared singular values of B, found without forming G.
+    const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(train.transpose());
+    const Eigen::Index n = train.rows();
+    // A rank-deficient training design puts no bound on the noise's effect.
+    if (qr.rank() < n) return std::numeric_limits<double>::infinity();
+    Eigen::MatrixXd b = qr.colsPermutation().transpose() * scored;
+    qr.matrixR().topLeftCorner(n, n).triangularView<Eigen::Upper>().transpose().solveInPlace(b);
+    const Eigen::BDCSVD<Eigen::MatrixXd> svd(b);
+    const Eigen::VectorXd& sv = svd.singularValues();  // descending
+    const Eigen::Index top = std::min(sv.size(), m);
+    for (Eigen::Index j = 0; j < top; ++j) a[static_cast<std::size_t>(j)] += sv(j) * sv(j);
   }
   // Laurent & Massart's bound over b = sigma_q^2 a_j (all outputs, samples).
   double sum = 0.0;

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <vector>
@@ -270,7 +271,7 @@ TEST(TrainModel, ProcessNoiseDoesNotWarnSpuriously) {
 
 // The noise allowance recomputed from its formula (train.hpp) by other
 // means: the eigenvalues nu of G^-1 G_test from Eigen's generalized solver
-// (train.cpp uses a Cholesky factor and a symmetric solver), and the
+// (train.cpp uses a column-pivoted QR of the design and an SVD), and the
 // Laurent-Massart bound sum b + 2 |b|_2 sqrt(x) + 2 |b|_inf x over the
 // weights b_j = sigma^2 (1 + nu_j) for the n largest and sigma^2 for the
 // other held-out samples. Both agree to rounding times the condition of G
@@ -316,6 +317,19 @@ TEST(TrainModel, TheNoiseAllowanceIsTheBoundOfTheDesign) {
     const std::vector<double> ones(10, sigma * sigma);
     EXPECT_NEAR(ngrc::nrmse_warning_bound(o, train_only), allowance(ones, r.data.train.targets),
                 1e-12 * allowance(ones, r.data.train.targets));
+  }
+  // Fewer training points (5) than features (7): the design is rank
+  // deficient, the noise's effect on the weights unbounded, so no warning.
+  {
+    TrainOptions o;
+    o.data.train_points = 5;
+    o.data.test_points = 50;
+    o.data.noise_sigma = {sigma, sigma};
+    o.alpha = 1e-6;
+    const auto r = ngrc::train_model(kHenon, o);
+    ASSERT_TRUE(r.ok()) << r.brief_report();
+    EXPECT_EQ(ngrc::nrmse_warning_bound(o, r.data), std::numeric_limits<double>::infinity());
+    EXPECT_FALSE(r.warning.has_value()) << r.brief_report();
   }
   // No noise: the threshold alone.
   TrainOptions o;

@@ -32,9 +32,10 @@
 // covariance is below the least-squares one), so the bound still holds for
 // it; the ridge's own bias alpha W is not in it. The samples of one
 // trajectory are not independent of the earlier noise, so "given the
-// designs" is a first-order statement. A training design whose Gram matrix
-// is not numerically positive definite (condition number beyond ~1e8) bounds
-// nothing: no warning then under noise. Without held-out samples the training
+// designs" is a first-order statement. The nu_j come from a column-pivoted QR
+// of the training design (G itself is never formed); a rank-deficient design
+// (fewer points than features, or collinear ones) bounds nothing: no warning
+// then under noise. Without held-out samples the training
 // NRMSE is tested with a_j = 1 for every training sample (the residuals
 // (I - H) d have covariance below sigma_d^2 I): the training NRMSE
 // underestimates the held-out error, so exceeding the bound is conclusive,
