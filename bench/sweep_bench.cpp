@@ -11,7 +11,7 @@
 //
 // Counters: ns/traj-step is the whole sweep's time (training included) per
 // trajectory-step (cells x 150); compare it with BM_RefStepBatched/noise/10500
-// (ngrc_bench.cpp, the fixed-size batched step with two polar draws), the
+// (ngrc_bench.cpp, the fixed-size batched step with two Rng::normal draws), the
 // limit of the control half. us/cell is the time per cell, and ms/fig7 the
 // time the full sweep (100 trials, 10 500 cells) would take at that rate.
 #include <benchmark/benchmark.h>
