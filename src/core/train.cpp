@@ -1,8 +1,8 @@
 #include "ngrc/core/train.hpp"
 
 #include <fmt/format.h>
+#include <Eigen/Eigenvalues>
 #include <Eigen/QR>
-#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -98,17 +98,21 @@ double warning_bound(const FeatureSpec& features, const std::vector<double>& sig
   if (held_out) {
     // With the column-pivoted QR O^T P = Q R of the training design, G = O O^T
     // = P R^T R P^T, and G^-1 G_test is similar to B B^T, B = R^-T P^T O_test:
-    // the nu_j are the squared singular values of B, found without forming G.
+    // the nu_j are the eigenvalues of the n x n matrix B B^T. G, whose
+    // condition number is the design's squared, is never formed.
     const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(train.transpose());
     const Eigen::Index n = train.rows();
     // A rank-deficient training design puts no bound on the noise's effect.
     if (qr.rank() < n) return std::numeric_limits<double>::infinity();
     Eigen::MatrixXd b = qr.colsPermutation().transpose() * scored;
     qr.matrixR().topLeftCorner(n, n).triangularView<Eigen::Upper>().transpose().solveInPlace(b);
-    const Eigen::BDCSVD<Eigen::MatrixXd> svd(b);
-    const Eigen::VectorXd& sv = svd.singularValues();  // descending
-    const Eigen::Index top = std::min(sv.size(), m);
-    for (Eigen::Index j = 0; j < top; ++j) a[static_cast<std::size_t>(j)] += sv(j) * sv(j);
+    const Eigen::MatrixXd bbt = b * b.transpose();
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(bbt, Eigen::EigenvaluesOnly);
+    const Eigen::VectorXd& nu = eig.eigenvalues();  // ascending
+    const Eigen::Index top = std::min(nu.size(), m);
+    for (Eigen::Index j = 0; j < top; ++j) {
+      a[static_cast<std::size_t>(j)] += std::max(0.0, nu(nu.size() - 1 - j));
+    }
   }
   // Laurent & Massart's bound over b = sigma_q^2 a_j (all outputs, samples).
   double sum = 0.0;

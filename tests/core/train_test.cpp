@@ -271,7 +271,7 @@ TEST(TrainModel, ProcessNoiseDoesNotWarnSpuriously) {
 
 // The noise allowance recomputed from its formula (train.hpp) by other
 // means: the eigenvalues nu of G^-1 G_test from Eigen's generalized solver
-// (train.cpp uses a column-pivoted QR of the design and an SVD), and the
+// (train.cpp uses a column-pivoted QR of the design and a symmetric solver), and the
 // Laurent-Massart bound sum b + 2 |b|_2 sqrt(x) + 2 |b|_inf x over the
 // weights b_j = sigma^2 (1 + nu_j) for the n largest and sigma^2 for the
 // other held-out samples. Both agree to rounding times the condition of G
