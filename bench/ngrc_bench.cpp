@@ -181,14 +181,19 @@ void BM_TrainModel10(benchmark::State& state) {
 }
 BENCHMARK(BM_TrainModel10);
 
-// The alpha search of Fig. 3 at M_train = 10, M_test = 50.
-void BM_SelectAlpha(benchmark::State& state) {
+// A dataset of Fig. 3: M_train = 10, M_test = 50, sigma_d = 1e-3.
+ngrc::TrainingData fig3_dataset() {
   const auto plant = ngrc::make_plant("henon");
   ngrc::Rng rng(3);
   ngrc::TrainingDataOptions data_options;
   data_options.test_points = 50;
   data_options.noise_sigma = {1e-3, 1e-3};
-  const auto data = ngrc::generate_training_data(*plant, ngrc::FeatureSpec{}, data_options, rng);
+  return ngrc::generate_training_data(*plant, ngrc::FeatureSpec{}, data_options, rng);
+}
+
+// The alpha search of Fig. 3 at M_train = 10, M_test = 50.
+void BM_SelectAlpha(benchmark::State& state) {
+  const auto data = fig3_dataset();
   for (auto _ : state) {
     auto r = ngrc::select_alpha(data.train.features, data.train.targets, data.test.features,
                                 data.test.targets);
@@ -196,6 +201,19 @@ void BM_SelectAlpha(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_SelectAlpha);
+
+// The same search on a factor made once (AlphaSearchFactor): what each
+// further reading of one dataset costs (Fig. 3's clean-test and coarse-grid
+// readings share the factor of its main reading).
+void BM_AlphaSearchOnSharedFactor(benchmark::State& state) {
+  const auto data = fig3_dataset();
+  const ngrc::AlphaSearchFactor factor(data.train.features, data.train.targets);
+  for (auto _ : state) {
+    auto r = factor.search(data.test.features, data.test.targets);
+    benchmark::DoNotOptimize(r.alpha);
+  }
+}
+BENCHMARK(BM_AlphaSearchOnSharedFactor);
 
 }  // namespace
 

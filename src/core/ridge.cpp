@@ -345,65 +345,107 @@ const std::vector<double>& alpha_grid(double lo, double step, int n) {
 
 }  // namespace
 
-AlphaSearchResult select_alpha(const Eigen::MatrixXd& train_features,
-                               const Eigen::MatrixXd& train_targets,
-                               const Eigen::MatrixXd& test_features,
-                               const Eigen::MatrixXd& test_targets,
-                               const AlphaSearchOptions& options) {
+// The training side of select_alpha (ridge.hpp): the rank-revealing QR of
+// fit_ridge at alpha = 0, O_train^T P = Q R (its rank, kappa_1 and weights,
+// bit for bit), then the SVD of the small factor, R P^T = U_r S V^T, so
+// O_train^T = (Q U_r) S V^T; kept are Q R, S, V and c = U_r^T Q^T Y^T.
+struct AlphaSearchFactor::Impl {
+  const Eigen::MatrixXd& train_features;
+  const Eigen::MatrixXd& train_targets;
+  // Empty or non-finite training data: nothing is factored, every search
+  // returns fit_ridge's verdict on them.
+  bool degenerate = false;
+  Eigen::Index n = 0;  // features
+  Eigen::Index m = 0;  // training samples
+  ColPivQR qr;
+  Eigen::VectorXd s;
+  Eigen::MatrixXd v;
+  Eigen::MatrixXd c;  // U^T Y^T, r x d
+  double tiny = 0.0;  // singular values at or below it count as zero at alpha = 0
+  bool full_rank = false;
+
+  Impl(const Eigen::MatrixXd& features, const Eigen::MatrixXd& targets)
+      : train_features(features), train_targets(targets) {
+    if (features.cols() != targets.cols()) {
+      throw InputError(fmt::format(
+          "alpha search: the training features ({} x {}) and targets ({} x {}) have inconsistent "
+          "sizes",
+          features.rows(), features.cols(), targets.rows(), targets.cols()));
+    }
+    degenerate = features.cols() == 0 || features.rows() == 0 || !features.allFinite() ||
+                 !targets.allFinite();
+    if (degenerate) return;
+    n = features.rows();
+    m = features.cols();
+    qr = ColPivQR(m, n);
+    factor_design(qr, features.transpose());
+    const Eigen::Index k = std::min(m, n);
+    Eigen::MatrixXd r_factor = qr.matrixQR().topRows(k);
+    for (Eigen::Index j = 0; j < k; ++j) r_factor.col(j).tail(k - j - 1).setZero();
+    const Eigen::MatrixXd rpt = r_factor * qr.colsPermutation().transpose();  // k x n
+    Eigen::MatrixXd qty = targets.transpose();                                // Q^T Y^T
+    qty.applyOnTheLeft(qr.householderQ().adjoint());
+    Eigen::MatrixXd u_r;
+    if (k == n && n < 16) {
+      // Storage on the stack, up to 15 x 15: no allocation inside the SVD.
+      using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 15, 15>;
+      const Eigen::JacobiSVD<Small, Eigen::NoQRPreconditioner> svd(
+          Small(rpt), Eigen::ComputeFullU | Eigen::ComputeFullV);
+      s = svd.singularValues();
+      u_r = svd.matrixU();
+      v = svd.matrixV();
+    } else {
+      const Eigen::BDCSVD<Eigen::MatrixXd> svd(rpt, Eigen::ComputeThinU | Eigen::ComputeThinV);
+      s = svd.singularValues();
+      u_r = svd.matrixU();
+      v = svd.matrixV();
+    }
+    c = u_r.transpose() * qty.topRows(k);
+    const Eigen::Index r = s.size();
+    tiny = r > 0
+               ? s(0) * static_cast<double>(std::max(n, m)) * std::numeric_limits<double>::epsilon()
+               : 0.0;
+    full_rank = r == n && (r == 0 || s(r - 1) > tiny);
+  }
+};
+
+AlphaSearchFactor::AlphaSearchFactor(const Eigen::MatrixXd& train_features,
+                                     const Eigen::MatrixXd& train_targets)
+    : impl_(std::make_unique<Impl>(train_features, train_targets)) {}
+AlphaSearchFactor::AlphaSearchFactor(AlphaSearchFactor&&) noexcept = default;
+AlphaSearchFactor& AlphaSearchFactor::operator=(AlphaSearchFactor&&) noexcept = default;
+AlphaSearchFactor::~AlphaSearchFactor() = default;
+
+AlphaSearchResult AlphaSearchFactor::search(const Eigen::MatrixXd& test_features,
+                                            const Eigen::MatrixXd& test_targets,
+                                            const AlphaSearchOptions& options) const {
+  const Impl& f = *impl_;
+  const Eigen::MatrixXd& train_features = f.train_features;
+  const Eigen::MatrixXd& train_targets = f.train_targets;
   options.validate();
-  if (train_features.cols() != train_targets.cols() ||
-      test_features.cols() != test_targets.cols() ||
+  if (test_features.cols() != test_targets.cols() ||
       train_features.rows() != test_features.rows() ||
       train_targets.rows() != test_targets.rows()) {
     throw InputError("alpha search: training and test matrices have inconsistent sizes");
   }
   if (test_features.cols() == 0) throw InputError("alpha search: needs at least one test sample");
   AlphaSearchResult best;
-  if (train_features.cols() == 0 || train_features.rows() == 0 || !train_features.allFinite() ||
-      !train_targets.allFinite() || !test_features.allFinite() || !test_targets.allFinite()) {
+  if (f.degenerate || !test_features.allFinite() || !test_targets.allFinite()) {
     best.fit = fit_ridge(train_features, train_targets, 0.0);
     best.test_rmse = std::numeric_limits<double>::quiet_NaN();
     return best;
   }
-  const Eigen::Index n = train_features.rows();
-  const Eigen::Index m = train_features.cols();
-
-  // The one factorisation: the rank-revealing QR of fit_ridge at alpha = 0,
-  // O_train^T P = Q R (its rank, kappa_1 and weights, bit for bit), then the
-  // SVD of the small factor, R P^T = U_r S V^T, so O_train^T = (Q U_r) S V^T.
-  ColPivQR qr(m, n);
-  factor_design(qr, train_features.transpose());
-  const Eigen::Index k = std::min(m, n);
-  Eigen::MatrixXd r_factor = qr.matrixQR().topRows(k);
-  for (Eigen::Index j = 0; j < k; ++j) r_factor.col(j).tail(k - j - 1).setZero();
-  const Eigen::MatrixXd rpt = r_factor * qr.colsPermutation().transpose();  // k x n
-  Eigen::MatrixXd qty = train_targets.transpose();                          // Q^T Y^T
-  qty.applyOnTheLeft(qr.householderQ().adjoint());
-  Eigen::VectorXd s;
-  Eigen::MatrixXd u_r;
-  Eigen::MatrixXd v;
-  if (k == n && n < 16) {
-    // Storage on the stack, up to 15 x 15: no allocation inside the SVD.
-    using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 15, 15>;
-    const Eigen::JacobiSVD<Small, Eigen::NoQRPreconditioner> svd(
-        Small(rpt), Eigen::ComputeFullU | Eigen::ComputeFullV);
-    s = svd.singularValues();
-    u_r = svd.matrixU();
-    v = svd.matrixV();
-  } else {
-    const Eigen::BDCSVD<Eigen::MatrixXd> svd(rpt, Eigen::ComputeThinU | Eigen::ComputeThinV);
-    s = svd.singularValues();
-    u_r = svd.matrixU();
-    v = svd.matrixV();
-  }
+  const Eigen::Index n = f.n;
+  const Eigen::Index m = f.m;
+  const ColPivQR& qr = f.qr;
+  const Eigen::VectorXd& s = f.s;
+  const Eigen::MatrixXd& v = f.v;
+  const Eigen::MatrixXd& c = f.c;
+  const double tiny = f.tiny;
+  const bool full_rank = f.full_rank;
   const Eigen::Index r = s.size();
-  const Eigen::MatrixXd c = u_r.transpose() * qty.topRows(k);  // U^T Y^T, r x d
-  const Eigen::MatrixXd b = test_features.transpose() * v;     // M_te x r
+  const Eigen::MatrixXd b = test_features.transpose() * v;  // M_te x r
   const double count = static_cast<double>(test_targets.size());
-  const double tiny =
-      r > 0 ? s(0) * static_cast<double>(std::max(n, m)) * std::numeric_limits<double>::epsilon()
-            : 0.0;
-  const bool full_rank = r == n && (r == 0 || s(r - 1) > tiny);
   auto filter_at = [&](double alpha, Eigen::VectorXd& filter) {
     for (Eigen::Index i = 0; i < r; ++i) {
       const double denom = s(i) * s(i) + alpha;
@@ -538,6 +580,22 @@ AlphaSearchResult select_alpha(const Eigen::MatrixXd& train_features,
   best.test_rmse = best.fit.ok() ? prediction_rmse(best.fit.weights, test_features, test_targets)
                                  : std::numeric_limits<double>::quiet_NaN();
   return best;
+}
+
+AlphaSearchResult select_alpha(const Eigen::MatrixXd& train_features,
+                               const Eigen::MatrixXd& train_targets,
+                               const Eigen::MatrixXd& test_features,
+                               const Eigen::MatrixXd& test_targets,
+                               const AlphaSearchOptions& options) {
+  options.validate();
+  if (train_features.cols() != train_targets.cols() ||
+      test_features.cols() != test_targets.cols() ||
+      train_features.rows() != test_features.rows() ||
+      train_targets.rows() != test_targets.rows()) {
+    throw InputError("alpha search: training and test matrices have inconsistent sizes");
+  }
+  return AlphaSearchFactor(train_features, train_targets)
+      .search(test_features, test_targets, options);
 }
 
 }  // namespace ngrc

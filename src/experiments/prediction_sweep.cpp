@@ -1,16 +1,18 @@
 // The prediction sweep: one-step prediction RMSE on M_test points against
 // M_train for several noise levels sigma_d, alpha selected per trial on the
 // test RMSE (ridge.hpp, select_alpha). Sweeps that draw the same data
-// (run_prediction_sweeps) generate each dataset once and evaluate every
-// reading on it.
+// (run_prediction_sweeps) generate each dataset once, factor its training
+// design once (AlphaSearchFactor) and evaluate every reading on it.
 #include <fmt/format.h>
 #include <cmath>
 #include <limits>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <utility>
 
 #include "ngrc/core/error.hpp"
 #include "ngrc/core/random.hpp"
+#include "ngrc/core/ridge.hpp"
 #include "ngrc/core/training_data.hpp"
 #include "ngrc/experiments/experiment_config.hpp"
 #include "ngrc/experiments/experiments.hpp"
@@ -56,9 +58,12 @@ struct SweepSetup {
 
 // One reading of one dataset d (drawn at noise level sigma with M_train =
 // m_train from the trial seed `seed`): its test targets or measured states,
-// then the alpha search.
+// then the alpha search. `factor` is the factorisation of d.train, made by
+// the first reading that fits d.train itself (all but measured noise) and
+// shared by the others.
 PredictionTrial evaluate(const PredictionSweepConfig& config, const SweepSetup& setup,
-                         const TrainingData& d, double sigma, int m_train, std::uint64_t seed) {
+                         const TrainingData& d, std::optional<AlphaSearchFactor>& factor,
+                         double sigma, int m_train, std::uint64_t seed) {
   const Plant& plant = *setup.plant;
   const FeatureSpec& spec = setup.spec;
   const int ds = setup.ds;
@@ -68,6 +73,10 @@ PredictionTrial evaluate(const PredictionSweepConfig& config, const SweepSetup& 
   trial.restarts = d.restarts;
   if (!d.complete) return trial;
   AlphaSearchResult best;
+  auto train_factor = [&]() -> const AlphaSearchFactor& {
+    if (!factor) factor.emplace(d.train.features, d.train.targets);
+    return *factor;
+  };
   if (config.noise == NoiseReading::process_clean_test) {
     // Test targets without the noise of the step they predict:
     // F(X_i, u_i) from the (noisy) measured X_i.
@@ -89,7 +98,7 @@ PredictionTrial evaluate(const PredictionSweepConfig& config, const SweepSetup& 
         targets(q, j) = spec.increment ? next[out] - x[out] : next[out];
       }
     }
-    best = select_alpha(d.train.features, d.train.targets, d.test.features, targets, search);
+    best = train_factor().search(d.test.features, targets, search);
   } else if (config.noise == NoiseReading::measurement && sigma > 0.0) {
     // The map runs clean; every measured state carries N(0, sigma^2).
     Rng meas(derive_seed(seed, {1}));
@@ -108,7 +117,7 @@ PredictionTrial evaluate(const PredictionSweepConfig& config, const SweepSetup& 
     const Eigen::MatrixXd test_targets = all.targets.rightCols(m_test);
     best = select_alpha(train_features, train_targets, test_features, test_targets, search);
   } else {
-    best = select_alpha(d.train.features, d.train.targets, d.test.features, d.test.targets, search);
+    best = train_factor().search(d.test.features, d.test.targets, search);
   }
   if (best.fit.ok()) {
     trial.rmse = best.test_rmse;
@@ -208,8 +217,10 @@ std::vector<PredictionSweepResult> run_prediction_sweeps(
           }
           Rng rng(derive_seed(seed, {0}));
           const TrainingData d = generate_training_data(*setup.plant, setup.spec, options, rng);
+          std::optional<AlphaSearchFactor> factor;
           for (std::size_t i = 0; i < members.size(); ++i) {
-            trials[i][g * n + t] = evaluate(configs[members[i]], setup, d, sigma, m_train, seed);
+            trials[i][g * n + t] =
+                evaluate(configs[members[i]], setup, d, factor, sigma, m_train, seed);
           }
         });
     for (std::size_t i = 0; i < members.size(); ++i) {

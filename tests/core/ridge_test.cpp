@@ -5,6 +5,10 @@
 #include <Eigen/Dense>
 #include <cmath>
 #include <limits>
+#include <string>
+#include <type_traits>
+#include <utility>
+#include <vector>
 
 #include "ngrc/core/error.hpp"
 #include "ngrc/core/plants/henon.hpp"
@@ -311,6 +315,98 @@ TEST(SelectAlpha, TiesGoToTheSmallestAlpha) {
       ngrc::select_alpha(few.train.features, few.train.targets, zero_features, few.test.targets);
   EXPECT_DOUBLE_EQ(r3.alpha, 1e-16);
   EXPECT_TRUE(r3.fit.ok());
+}
+
+// ---- one factorisation, many searches --------------------------------------------
+
+// Two results of the alpha search, compared bit for bit (NaN equals NaN).
+void expect_same_search(const ngrc::AlphaSearchResult& a, const ngrc::AlphaSearchResult& b,
+                        const std::string& what) {
+  const auto same = [](double x, double y) { return x == y || (std::isnan(x) && std::isnan(y)); };
+  EXPECT_TRUE(same(a.alpha, b.alpha)) << what << ": " << a.alpha << " vs " << b.alpha;
+  EXPECT_TRUE(same(a.test_rmse, b.test_rmse))
+      << what << ": " << a.test_rmse << " vs " << b.test_rmse;
+  EXPECT_EQ(a.fit.status, b.fit.status) << what;
+  EXPECT_EQ(a.fit.rank, b.fit.rank) << what;
+  EXPECT_TRUE(same(a.fit.condition_number, b.fit.condition_number)) << what;
+  EXPECT_TRUE(same(a.fit.train_rmse, b.fit.train_rmse)) << what;
+  EXPECT_EQ(a.fit.weights, b.fit.weights) << what;
+  EXPECT_EQ(a.fit.relations.size(), b.fit.relations.size()) << what;
+}
+
+// The readings of one dataset share a factor (prediction sweeps): every
+// search on it must equal a fresh select_alpha, whatever was searched on it
+// before, so nothing of one search is left in the factor for the next.
+TEST(AlphaSearchFactor, OneFactorServesManySearchesBitForBit) {
+  ngrc::AlphaSearchOptions coarse;
+  coarse.points_per_decade = 1;
+  coarse.refine_iterations = 3;
+  ngrc::AlphaSearchOptions no_zero;
+  no_zero.include_zero = false;
+  const std::vector<ngrc::AlphaSearchOptions> options{{}, coarse, no_zero};
+  // Noisy and clean data, and a rank-deficient design (5 points, 7 features).
+  const std::vector<ngrc::TrainingData> datasets{henon_data(10, 50, 4, {1e-3, 1e-3}),
+                                                 henon_data(10, 50, 5), henon_data(5, 50, 6)};
+  for (std::size_t k = 0; k < datasets.size(); ++k) {
+    const ngrc::TrainingData& d = datasets[k];
+    // Test targets: as drawn, perturbed, and zero test features (a flat RMSE).
+    const Eigen::MatrixXd perturbed = d.test.targets + 1e-2 * gaussian(1, 50, 40 + k);
+    const Eigen::MatrixXd zero = Eigen::MatrixXd::Zero(7, 50);
+    const std::vector<std::pair<const Eigen::MatrixXd*, const Eigen::MatrixXd*>> tests{
+        {&d.test.features, &d.test.targets}, {&d.test.features, &perturbed}, {&zero, &perturbed}};
+    const ngrc::AlphaSearchFactor factor(d.train.features, d.train.targets);
+    // Every (test set, options) pair twice, the second pass in reverse.
+    for (int pass = 0; pass < 2; ++pass) {
+      for (std::size_t i = 0; i < tests.size() * options.size(); ++i) {
+        const std::size_t j = pass == 0 ? i : tests.size() * options.size() - 1 - i;
+        const auto& [features, targets] = tests[j / options.size()];
+        const ngrc::AlphaSearchOptions& o = options[j % options.size()];
+        expect_same_search(
+            factor.search(*features, *targets, o),
+            ngrc::select_alpha(d.train.features, d.train.targets, *features, *targets, o),
+            "dataset " + std::to_string(k) + ", case " + std::to_string(j));
+      }
+    }
+  }
+}
+
+TEST(AlphaSearchFactor, NonFiniteTrainingDataGiveFitRidgesStatusOnEverySearch) {
+  auto d = henon_data(10, 5, 1);
+  d.train.features(2, 3) = std::numeric_limits<double>::infinity();
+  const ngrc::AlphaSearchFactor factor(d.train.features, d.train.targets);
+  for (int i = 0; i < 2; ++i) {
+    const auto r = factor.search(d.test.features, d.test.targets);
+    EXPECT_EQ(r.fit.status, FitStatus::non_finite);
+    EXPECT_TRUE(std::isnan(r.test_rmse));
+  }
+}
+
+TEST(AlphaSearchFactor, SizesAndOptionsAreValidated) {
+  const auto d = henon_data(10, 5, 1);
+  const Eigen::MatrixXd short_targets = d.train.targets.leftCols(9);
+  try {
+    const ngrc::AlphaSearchFactor bad(d.train.features, short_targets);
+    ADD_FAILURE() << "mismatched training sizes were accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("training features (7 x 10) and targets (1 x 9)"),
+              std::string::npos)
+        << e.what();
+  }
+  const ngrc::AlphaSearchFactor factor(d.train.features, d.train.targets);
+  EXPECT_THROW((void)factor.search(d.test.features.topRows(6), d.test.targets), InputError);
+  EXPECT_THROW((void)factor.search(d.test.features, Eigen::MatrixXd(2, 5)), InputError);
+  EXPECT_THROW((void)factor.search(d.test.features, d.test.targets.leftCols(4)), InputError);
+  EXPECT_THROW((void)factor.search(Eigen::MatrixXd(7, 0), Eigen::MatrixXd(1, 0)), InputError);
+  ngrc::AlphaSearchOptions o;
+  o.points_per_decade = 0;
+  EXPECT_THROW((void)factor.search(d.test.features, d.test.targets, o), InputError);
+  // The factor refers to its training data: temporaries do not compile.
+  static_assert(
+      !std::is_constructible_v<ngrc::AlphaSearchFactor, Eigen::MatrixXd, const Eigen::MatrixXd&>);
+  static_assert(
+      !std::is_constructible_v<ngrc::AlphaSearchFactor, const Eigen::MatrixXd&, Eigen::MatrixXd>);
+  static_assert(
+      std::is_constructible_v<ngrc::AlphaSearchFactor, Eigen::MatrixXd&, const Eigen::MatrixXd&>);
 }
 
 // ---- collinear features --------------------------------------------------------

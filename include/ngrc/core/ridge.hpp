@@ -29,6 +29,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -169,6 +170,40 @@ struct AlphaSearchResult {
   RidgeFit fit;            ///< the fit at that alpha
 };
 
+/// The training side of select_alpha, factored once and searched for any
+/// number of test sets and search options: the readings of one dataset
+/// (other test targets, another grid) share the QR and the SVD.
+/// factor.search(test_features, test_targets, options) is select_alpha on
+/// the factor's training data, bit for bit. The factor refers to
+/// train_features and train_targets, which must outlive it (temporaries are
+/// refused at compile time). Throws InputError when the features and targets
+/// have different sample counts; empty or non-finite training data are
+/// factored as nothing, and every search then returns select_alpha's answer
+/// for them (fit_ridge's status, a NaN test RMSE).
+class AlphaSearchFactor {
+ public:
+  AlphaSearchFactor(const Eigen::MatrixXd& train_features, const Eigen::MatrixXd& train_targets);
+  AlphaSearchFactor(const Eigen::MatrixXd&& train_features,
+                    const Eigen::MatrixXd& train_targets) = delete;
+  AlphaSearchFactor(const Eigen::MatrixXd& train_features,
+                    const Eigen::MatrixXd&& train_targets) = delete;
+  AlphaSearchFactor(AlphaSearchFactor&&) noexcept;
+  AlphaSearchFactor& operator=(AlphaSearchFactor&&) noexcept;
+  AlphaSearchFactor(const AlphaSearchFactor&) = delete;
+  AlphaSearchFactor& operator=(const AlphaSearchFactor&) = delete;
+  ~AlphaSearchFactor();
+
+  /// select_alpha(train_features, train_targets, test_features,
+  /// test_targets, options) on the stored factorisation.
+  [[nodiscard]] AlphaSearchResult search(const Eigen::MatrixXd& test_features,
+                                         const Eigen::MatrixXd& test_targets,
+                                         const AlphaSearchOptions& options = {}) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
 /// Selects alpha in [0, alpha_max] minimising the held-out RMSE.
 ///
 /// Search: one factorisation serves every candidate and the returned fit:
@@ -190,7 +225,8 @@ struct AlphaSearchResult {
 /// alpha > 0 the weights from the SVD, the rank of the stacked design by
 /// fit_ridge's threshold on its singular values sqrt(s_i^2 + alpha), and as
 /// condition number its kappa_2 = sigma_max / sigma_min (fit_ridge reports
-/// kappa_1(R), within a factor n_features of it).
+/// kappa_1(R), within a factor n_features of it). Several searches on one
+/// training set: AlphaSearchFactor.
 [[nodiscard]] AlphaSearchResult select_alpha(const Eigen::MatrixXd& train_features,
                                              const Eigen::MatrixXd& train_targets,
                                              const Eigen::MatrixXd& test_features,
