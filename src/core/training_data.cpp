@@ -125,6 +125,8 @@ void write_samples(const FeatureSpec& spec, const FeatureBuilder& builder, Sampl
   std::vector<double>& lin = scratch.lin;
   const int warmup = spec.history_length() - 1;
   const Eigen::Index steps = controls.rows();
+  // Once, not per sample: state_feature_dim() counts the monomials.
+  const auto state_features = static_cast<std::size_t>(spec.state_feature_dim());
   auto load_row = [&](Eigen::Index i) {
     for (int k = 0; k < spec.state_dim; ++k) row[static_cast<std::size_t>(k)] = states(i, k);
   };
@@ -141,9 +143,8 @@ void write_samples(const FeatureSpec& spec, const FeatureBuilder& builder, Sampl
     const Eigen::Index col = sample < split ? sample : sample - split;
     for (int k = 0; k < spec.control_dim; ++k) data.features(k, col) = controls(i, k);
     history.linear(lin);
-    builder.state_features(lin,
-                           std::span<double>(data.features.col(col).data() + spec.control_dim,
-                                             static_cast<std::size_t>(spec.state_feature_dim())));
+    builder.state_features(
+        lin, std::span<double>(data.features.col(col).data() + spec.control_dim, state_features));
     for (int q = 0; q < spec.output_dim(); ++q) {
       const Eigen::Index out = spec.outputs[static_cast<std::size_t>(q)];
       // The increment form learns dY_i = Y[i+1] - Y[i] (features.hpp).
