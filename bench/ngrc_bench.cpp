@@ -4,7 +4,7 @@
 //   build/release/bench/ngrc_bench
 //
 // The control-step benchmark also counts heap allocations inside the timed
-// loop (operator new is instrumented by tests/allocation_counter.hpp); the
+// loop (malloc, calloc and realloc are counted by tests/heap_counter.hpp); the
 // "allocs/step" counter must read 0.
 #include <benchmark/benchmark.h>
 
@@ -14,7 +14,7 @@
 #include <limits>
 #include <vector>
 
-#include "allocation_counter.hpp"
+#include "heap_counter.hpp"
 
 #include "ngrc/ngrc.hpp"
 
@@ -39,7 +39,7 @@ void BM_ControlStep(benchmark::State& state) {
   const ngrc::ClosedLoopOptions options;
   ngrc::ControlLoop loop(*plant, model, controller, target, std::span(x0.data(), 2), options);
   long steps = 0;
-  const long before = g_allocations.load();
+  const long before = g_heap.load();
   for (auto _ : state) {
     if (++steps % 1000 == 0) {
       state.PauseTiming();
@@ -52,12 +52,12 @@ void BM_ControlStep(benchmark::State& state) {
   const long restarts = steps / 1000;
   // Each restart allocates the loop's workspace; subtract what that costs.
   const long per_restart = [&] {
-    const long a = g_allocations.load();
+    const long a = g_heap.load();
     ngrc::ControlLoop probe(*plant, model, controller, target, std::span(x0.data(), 2), options);
-    return g_allocations.load() - a;
+    return g_heap.load() - a;
   }();
   state.counters["allocs/step"] = benchmark::Counter(
-      static_cast<double>(g_allocations.load() - before - restarts * per_restart - per_restart) /
+      static_cast<double>(g_heap.load() - before - restarts * per_restart - per_restart) /
       static_cast<double>(steps));
 }
 BENCHMARK(BM_ControlStep);
@@ -84,7 +84,7 @@ void BM_OnlineControllerStep(benchmark::State& state) {
   const long n = states.cols() - 1;
   long i = 0;
   long steps = 0;
-  const long before = g_allocations.load();
+  const long before = g_heap.load();
   for (auto _ : state) {
     if (i == n) {
       controller.reset();
@@ -95,8 +95,8 @@ void BM_OnlineControllerStep(benchmark::State& state) {
     ++i;
     ++steps;
   }
-  state.counters["allocs/step"] = benchmark::Counter(
-      static_cast<double>(g_allocations.load() - before) / static_cast<double>(steps));
+  state.counters["allocs/step"] =
+      benchmark::Counter(static_cast<double>(g_heap.load() - before) / static_cast<double>(steps));
   state.counters["saturated/step"] =
       benchmark::Counter(static_cast<double>(run.saturated_steps) / static_cast<double>(n));
 }

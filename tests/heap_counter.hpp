@@ -1,8 +1,8 @@
 // Counts every call to malloc, calloc and realloc of a program, for the
-// "does not allocate" tests that must see Eigen's allocations: Eigen
-// allocates with std::malloc, which the operator-new counter of
-// allocation_counter.hpp does not see (operator new allocates through malloc,
-// so this counter sees it too). The wrappers forward to glibc's own
+// "does not allocate" tests and the benchmarks' allocs/step counter. It
+// sees Eigen's allocations (Eigen allocates with std::malloc, which a
+// replaced operator new would not see) and those of operator new, which
+// allocates through malloc. The wrappers forward to glibc's own
 // allocator, so free() accepts their blocks. Include this header in exactly
 // ONE source file of a program (each test executable here is one file).
 //

@@ -22,7 +22,7 @@
 #include "ngrc/core/train.hpp"
 #include "test_helpers.hpp"
 
-#include "allocation_counter.hpp"
+#include "heap_counter.hpp"
 
 namespace {
 
@@ -161,6 +161,7 @@ TEST(ControlLoopOwnership, TheControllerMustBeForTheModelsFeatures) {
 }
 
 TEST(ControlLoopAllocation, StepDoesNotAllocate) {
+  if (!kHeapCounting) GTEST_SKIP() << kHeapCountingOff;
   const HenonMap plant({}, false);
   const auto target = DesiredTrajectory::fixed_point(plant, paper_model().spec(), 2);
   const Eigen::Vector2d x0 = start();
@@ -169,9 +170,9 @@ TEST(ControlLoopAllocation, StepDoesNotAllocate) {
   for (const ClosedLoopOptions& options : {ClosedLoopOptions{}, noisy}) {
     ControlLoop loop(plant, paper_model(), Controller(paper_model(), gain(0.9)), target,
                      {x0.data(), 2}, options);
-    const long before = g_allocations.load();
+    const long before = g_heap.load();
     for (int i = 0; i < 1000; ++i) ASSERT_TRUE(loop.step());
-    EXPECT_EQ(g_allocations.load() - before, 0);
+    EXPECT_EQ(g_heap.load() - before, 0);
   }
 }
 

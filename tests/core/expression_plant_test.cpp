@@ -27,7 +27,7 @@
 #include "ngrc/core/training_data.hpp"
 #include "test_helpers.hpp"
 
-#include "allocation_counter.hpp"
+#include "heap_counter.hpp"
 
 namespace ngrc {
 namespace {
@@ -283,19 +283,20 @@ TEST(ExpressionPlant, OnePlantSharedByFourThreadsGivesTheSerialResults) {
 }
 
 TEST(ExpressionPlant, StepDoesNotAllocate) {
+  if (!kHeapCounting) GTEST_SKIP() << kHeapCountingOff;
   for (const PlantSpec& given : {henon_spec(), lorenz_spec(0.01, 4)}) {
     const auto plant = make_plant(given);
     std::vector<double> x(static_cast<std::size_t>(plant->state_dim()), 0.1);
     std::vector<double> next(x.size());
     const std::vector<double> u{0.01};
-    const long before = g_allocations.load();
+    const long before = g_heap.load();
     double sum = 0.0;
     for (int i = 0; i < 10000; ++i) {
       plant->step(x, u, next);
       sum += next[0];
       x[0] = 0.1 + 1e-6 * i;
     }
-    EXPECT_EQ(g_allocations.load(), before) << (given.continuous_time ? "flow" : "map");
+    EXPECT_EQ(g_heap.load(), before) << (given.continuous_time ? "flow" : "map");
     EXPECT_TRUE(std::isfinite(sum));
   }
 }

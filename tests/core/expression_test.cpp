@@ -19,7 +19,7 @@
 
 #include "test_helpers.hpp"
 
-#include "allocation_counter.hpp"
+#include "heap_counter.hpp"
 
 namespace ngrc {
 namespace {
@@ -244,13 +244,14 @@ TEST(Expression, EqualsMuparsersEvalBitForBitOnRandomExpressions) {
 }
 
 TEST(Expression, EvaluationDoesNotAllocate) {
+  if (!kHeapCounting) GTEST_SKIP() << kHeapCountingOff;
   const Expression e("x > 0 ? sum(x, y, sin(x)) + a*x^2 : max(x, y) - b/y", kXY,
                      {{"a", 1.4}, {"b", 0.3}}, "t");
   const double slots[] = {0.7, -0.2};
   double total = 0.0;
-  const long before = g_allocations.load();
+  const long before = g_heap.load();
   for (int k = 0; k < 1000; ++k) total += e(slots);
-  EXPECT_EQ(g_allocations.load(), before);
+  EXPECT_EQ(g_heap.load(), before);
   EXPECT_TRUE(std::isfinite(total));
 }
 

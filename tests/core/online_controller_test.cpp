@@ -16,7 +16,7 @@
 #include <cmath>
 #include <vector>
 
-#include "allocation_counter.hpp"
+#include "heap_counter.hpp"
 #include "ngrc/core/closed_loop.hpp"
 #include "ngrc/core/desired_trajectory.hpp"
 #include "ngrc/core/orbits.hpp"
@@ -111,13 +111,14 @@ TEST(OnlineController, DrivesAHandWrittenHenonLoopToPU2AsThePaperSays) {
 }
 
 TEST(OnlineController, StepObserveAndResetDoNotAllocate) {
+  if (!kHeapCounting) GTEST_SKIP() << kHeapCountingOff;
   ActuatorLimits limits{{-0.5}, {0.5}, {0.1}};
   OnlineController c(taps2_model(), gain(0.9), p_u2(taps2_model()), limits);
   const Eigen::Vector2d start = fixed_point(1);
   std::vector<double> x{start(0), start(1)};
   const std::vector<double> y_des{0.5};
   std::vector<double> u(1);
-  const long before = g_allocations.load();
+  const long before = g_heap.load();
   for (int round = 0; round < 3; ++round) {
     c.observe(x);
     for (int i = 0; i < 200; ++i) {
@@ -126,7 +127,7 @@ TEST(OnlineController, StepObserveAndResetDoNotAllocate) {
     }
     c.reset();
   }
-  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(g_heap.load() - before, 0);
 }
 
 TEST(OnlineController, AnExplicitTargetDoesNotAdvanceTheTrajectory) {
