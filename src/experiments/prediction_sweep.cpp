@@ -4,11 +4,14 @@
 // (run_prediction_sweeps) generate each dataset once, factor its training
 // design once (AlphaSearchFactor) and evaluate every reading on it.
 #include <fmt/format.h>
+#include <oneapi/tbb/enumerable_thread_specific.h>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <utility>
+#include <vector>
 
 #include "ngrc/core/error.hpp"
 #include "ngrc/core/random.hpp"
@@ -203,20 +206,35 @@ std::vector<PredictionSweepResult> run_prediction_sweeps(
     MonteCarloOptions mc = mc_in;
     mc.seed = lead.seed;
     mc.experiment = lead.seed_stream;
+    // Per thread, one generator per grid point (M_train and the noise vary
+    // over the grid; the checks, region, feature builder and buffers are made
+    // once) and the storage of one dataset, reused trial after trial.
+    struct ThreadData {
+      std::vector<std::unique_ptr<TrainingDataGenerator>> generators;
+      TrainingData data;
+    };
+    tbb::enumerable_thread_specific<ThreadData> local;
     const RunOutcome outcome =
         run_trials(setup.grid, n, mc, [&](std::size_t g, std::size_t t, std::uint64_t seed) {
           const double sigma = lead.sigmas[g / static_cast<std::size_t>(setup.n_m)];
           const int m_train =
               lead.m_train_min + static_cast<int>(g % static_cast<std::size_t>(setup.n_m));
-          TrainingDataOptions options = lead.training;
-          options.train_points = m_train;
-          if (lead.noise != NoiseReading::measurement && sigma > 0.0) {
-            options.noise_sigma.assign(static_cast<std::size_t>(setup.ds), sigma);
-          } else {
-            options.noise_sigma.clear();
+          ThreadData& mine = local.local();
+          if (mine.generators.empty()) mine.generators.resize(setup.grid);
+          std::unique_ptr<TrainingDataGenerator>& generator = mine.generators[g];
+          if (!generator) {
+            TrainingDataOptions options = lead.training;
+            options.train_points = m_train;
+            if (lead.noise != NoiseReading::measurement && sigma > 0.0) {
+              options.noise_sigma.assign(static_cast<std::size_t>(setup.ds), sigma);
+            } else {
+              options.noise_sigma.clear();
+            }
+            generator = std::make_unique<TrainingDataGenerator>(*setup.plant, setup.spec, options);
           }
           Rng rng(derive_seed(seed, {0}));
-          const TrainingData d = generate_training_data(*setup.plant, setup.spec, options, rng);
+          generator->generate(rng, mine.data);
+          const TrainingData& d = mine.data;
           std::optional<AlphaSearchFactor> factor;
           for (std::size_t i = 0; i < members.size(); ++i) {
             trials[i][g * n + t] =

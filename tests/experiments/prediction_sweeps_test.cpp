@@ -7,6 +7,10 @@
 #include <vector>
 
 #include "ngrc/core/error.hpp"
+#include "ngrc/core/random.hpp"
+#include "ngrc/core/ridge.hpp"
+#include "ngrc/core/training_data.hpp"
+#include "ngrc/experiments/experiment_config.hpp"
 #include "ngrc/experiments/experiments.hpp"
 
 namespace {
@@ -129,6 +133,50 @@ TEST(PredictionSweeps, JointRunIsBitIdenticalToSeparateRuns) {
       SCOPED_TRACE(i);
       ASSERT_TRUE(joint[i].ok()) << joint[i].message;
       expect_same(joint[i], ngrc::run_prediction_sweep(configs[i], threads(1)));
+    }
+  }
+}
+
+// The sweep reuses one generator per grid point and thread, one dataset's
+// storage per thread and one factorisation per dataset. Each point of the
+// main and the coarse-grid readings must still be what a fresh draw and a
+// fresh select_alpha per trial give, summarized in trial order, bit for bit,
+// on one thread and on two.
+TEST(PredictionSweeps, EveryTrialIsAFreshDrawAndSearch) {
+  const auto all = readings();
+  const std::vector<ngrc::PredictionSweepConfig> configs{all[0], all[3]};
+  const auto plant = configs[0].plant.make();
+  const auto spec = ngrc::resolve_features(configs[0].features, *plant);
+  const int n_m = configs[0].m_train_max - configs[0].m_train_min + 1;
+  for (int n : {1, 2}) {
+    SCOPED_TRACE(n);
+    const auto joint = ngrc::run_prediction_sweeps(configs, threads(n));
+    for (std::size_t i = 0; i < configs.size(); ++i) {
+      SCOPED_TRACE(i);
+      const ngrc::PredictionSweepConfig& c = configs[i];
+      ASSERT_EQ(joint[i].points.size(), c.sigmas.size() * static_cast<std::size_t>(n_m));
+      for (std::size_t g = 0; g < joint[i].points.size(); ++g) {
+        SCOPED_TRACE(g);
+        ngrc::TrainingDataOptions options = c.training;
+        options.train_points = c.m_train_min + static_cast<int>(g) % n_m;
+        options.noise_sigma.assign(2, c.sigmas[g / static_cast<std::size_t>(n_m)]);
+        std::vector<double> rmse;
+        std::vector<double> alpha;
+        for (int t = 0; t < c.trials; ++t) {
+          const std::uint64_t seed =
+              ngrc::trial_seed(c.seed, c.seed_stream, g, static_cast<std::size_t>(t));
+          ngrc::Rng rng(ngrc::derive_seed(seed, {0}));
+          const auto d = ngrc::generate_training_data(*plant, spec, options, rng);
+          ASSERT_TRUE(d.complete);
+          const auto best = ngrc::select_alpha(d.train.features, d.train.targets, d.test.features,
+                                               d.test.targets, c.alpha_search);
+          ASSERT_TRUE(best.fit.ok());
+          rmse.push_back(best.test_rmse);
+          alpha.push_back(best.alpha);
+        }
+        expect_same_summary(joint[i].points[g].rmse, ngrc::summarize(rmse));
+        expect_same_summary(joint[i].points[g].alpha, ngrc::summarize(alpha));
+      }
     }
   }
 }
