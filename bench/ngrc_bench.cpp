@@ -181,6 +181,19 @@ void BM_TrainModel10(benchmark::State& state) {
 }
 BENCHMARK(BM_TrainModel10);
 
+// The same on one Trainer (train.hpp): what each cell of a sweep costs once
+// the checks, the feature builder, the names and the buffers are made.
+void BM_Trainer10(benchmark::State& state) {
+  const auto plant = ngrc::make_plant("henon");
+  ngrc::Trainer trainer(*plant, ngrc::TrainOptions{});
+  std::uint64_t seed = 1;
+  for (auto _ : state) {
+    auto& result = trainer.train(seed++);
+    benchmark::DoNotOptimize(result.fit.weights.data());
+  }
+}
+BENCHMARK(BM_Trainer10);
+
 // A dataset of Fig. 3: M_train = 10, M_test = 50, sigma_d = 1e-3.
 ngrc::TrainingData fig3_dataset() {
   const auto plant = ngrc::make_plant("henon");
