@@ -229,11 +229,14 @@ RidgeFit fit_ridge(const Eigen::MatrixXd& features, const Eigen::MatrixXd& targe
   return fit;
 }
 
-RidgeFit fit_ridge_blocked(const Eigen::MatrixXd& features, const Eigen::MatrixXd& targets,
-                           double alpha, Eigen::Index block_rows) {
-  RidgeFit fit;
-  if (!prepare_fit(features, targets, alpha, fit)) return fit;
-  if (block_rows < 0) throw InputError("ridge: block_rows must be >= 0");
+namespace {
+
+// The rows of the stacked design streamed through a blocked Householder QR
+// (fit_ridge_blocked): R (n x n) and C = Q^T B (n x d_out) of
+// [A | B] = [O^T Y^T; sqrt(alpha) I 0] = Q [R C; 0 *], with no copy of the
+// design.
+void stream_blocked_r(const Eigen::MatrixXd& features, const Eigen::MatrixXd& targets, double alpha,
+                      Eigen::Index block_rows, Eigen::MatrixXd& r_out, Eigen::MatrixXd& c_out) {
   const Eigen::Index n = features.rows();
   const Eigen::Index m = features.cols();
   const Eigen::Index d = targets.rows();
@@ -262,13 +265,20 @@ RidgeFit fit_ridge_blocked(const Eigen::MatrixXd& features, const Eigen::MatrixX
     const Eigen::HouseholderQR<Eigen::Ref<Eigen::MatrixXd>> qr(stacked);
     work.topLeftCorner(n, n).triangularView<Eigen::StrictlyLower>().setZero();
   }
-  const Eigen::MatrixXd r = work.topLeftCorner(n, n);
-  const Eigen::MatrixXd c = work.topRightCorner(n, d);
-  work.resize(0, 0);
+  r_out = work.topLeftCorner(n, n);
+  c_out = work.topRightCorner(n, d);
+}
 
+// The fit from the streamed R and C: the rank-revealing QR of R into `qr`,
+// then rank, kappa_1, relations, weights and training RMSE.
+void finish_blocked_fit(ColPivQR& qr, const Eigen::MatrixXd& r, const Eigen::MatrixXd& c,
+                        const Eigen::MatrixXd& features, const Eigen::MatrixXd& targets,
+                        double alpha, RidgeFit& fit) {
+  const Eigen::Index n = features.rows();
+  const Eigen::Index m = features.cols();
+  const Eigen::Index rows = alpha > 0.0 ? m + n : m;
   // The rank-revealing QR of R (n x n): R P = Q2 R2, so A P = (Q Q2) R2 is
   // the pivoted QR of A, and rank and kappa_1 are read from R2 as for A.
-  Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(n, n);
   qr.setThreshold(rank_threshold(rows, n));
   qr.compute(r);
   fit.rank = static_cast<int>(qr.rank());
@@ -287,12 +297,27 @@ RidgeFit fit_ridge_blocked(const Eigen::MatrixXd& features, const Eigen::MatrixX
         fit.relations = collinear_features(features, gap);
       }
     }
-    return fit;
+    return;
   }
   fit.condition_number = condition_1(qr.matrixR(), n);
   fit.weights = qr.solve(c).transpose();
   fit.status = FitStatus::ok;
   fit.train_rmse = prediction_rmse(fit.weights, features, targets);
+}
+
+}  // namespace
+
+RidgeFit fit_ridge_blocked(const Eigen::MatrixXd& features, const Eigen::MatrixXd& targets,
+                           double alpha, Eigen::Index block_rows) {
+  RidgeFit fit;
+  if (!prepare_fit(features, targets, alpha, fit)) return fit;
+  if (block_rows < 0) throw InputError("ridge: block_rows must be >= 0");
+  const Eigen::Index n = features.rows();
+  Eigen::MatrixXd r;
+  Eigen::MatrixXd c;
+  stream_blocked_r(features, targets, alpha, block_rows, r, c);
+  ColPivQR qr(n, n);
+  finish_blocked_fit(qr, r, c, features, targets, alpha, fit);
   return fit;
 }
 
@@ -357,6 +382,14 @@ struct AlphaSearchFactor::Impl {
   bool degenerate = false;
   Eigen::Index n = 0;  // features
   Eigen::Index m = 0;  // training samples
+  // Large designs (fit_ridge's blocked path, from kBlockedFitValues values):
+  // the rows are streamed into R_s and C_s = Q_s^T Y^T as in
+  // fit_ridge_blocked, and `qr` is the pivoted QR of R_s, R_s P = Q2 R, so
+  // O_train^T P = (Q_s Q2) R and Q^T Y^T = Q2^T C_s: no copy of the design,
+  // and the alpha = 0 fit is fit_ridge_blocked's.
+  bool blocked = false;
+  Eigen::MatrixXd r_stream;
+  Eigen::MatrixXd c_stream;
   ColPivQR qr;
   Eigen::VectorXd s;
   Eigen::MatrixXd v;
@@ -377,14 +410,27 @@ struct AlphaSearchFactor::Impl {
     if (degenerate) return;
     n = features.rows();
     m = features.cols();
-    qr = ColPivQR(m, n);
-    factor_design(qr, features.transpose());
+    blocked = features.size() >= kBlockedFitValues;
+    Eigen::MatrixXd qty;  // Q^T Y^T, at least k rows
+    if (blocked) {
+      stream_blocked_r(features, targets, 0.0, 0, r_stream, c_stream);
+      qr = ColPivQR(n, n);
+      qr.setThreshold(rank_threshold(m, n));
+      qr.compute(r_stream);
+      qty = c_stream;
+    } else {
+      qr = ColPivQR(m, n);
+      factor_design(qr, features.transpose());
+      qty = targets.transpose();
+    }
+    qty.applyOnTheLeft(qr.householderQ().adjoint());
+    // k = min(M, n) rows of R. With M < n streamed, the rows of R_s below M
+    // are rounding residue (the design has rank <= M) and are dropped, as the
+    // M x n QR has none.
     const Eigen::Index k = std::min(m, n);
     Eigen::MatrixXd r_factor = qr.matrixQR().topRows(k);
     for (Eigen::Index j = 0; j < k; ++j) r_factor.col(j).tail(k - j - 1).setZero();
     const Eigen::MatrixXd rpt = r_factor * qr.colsPermutation().transpose();  // k x n
-    Eigen::MatrixXd qty = targets.transpose();                                // Q^T Y^T
-    qty.applyOnTheLeft(qr.householderQ().adjoint());
     Eigen::MatrixXd u_r;
     if (k == n && n < 16) {
       // Storage on the stack, up to 15 x 15: no allocation inside the SVD.
@@ -543,7 +589,13 @@ AlphaSearchResult AlphaSearchFactor::search(const Eigen::MatrixXd& test_features
     // fit_ridge(train, 0) on the same QR.
     best.fit.alpha = 0.0;
     best.fit.samples = static_cast<int>(m);
-    finish_fit_from_qr(qr, train_targets.transpose(), train_features, train_targets, best.fit);
+    if (f.blocked) {
+      ColPivQR qr_r(n, n);
+      finish_blocked_fit(qr_r, f.r_stream, f.c_stream, train_features, train_targets, 0.0,
+                         best.fit);
+    } else {
+      finish_fit_from_qr(qr, train_targets.transpose(), train_features, train_targets, best.fit);
+    }
   } else if (best_alpha > 0.0) {
     // The ridge weights from the SVD, W^T = V diag(s / (s^2 + alpha)) U^T Y^T.
     // The stacked design [O^T; sqrt(alpha) I] has the singular values

@@ -409,6 +409,80 @@ TEST(AlphaSearchFactor, SizesAndOptionsAreValidated) {
       std::is_constructible_v<ngrc::AlphaSearchFactor, Eigen::MatrixXd&, const Eigen::MatrixXd&>);
 }
 
+// ---- the alpha search on large designs ------------------------------------------------
+
+// select_alpha takes fit_ridge's blocked path (R streamed, no copy of the
+// design) from kBlockedFitValues on. The same least-squares problem just
+// below the threshold (64 x 16383) and just above it (the same samples plus
+// one zero sample, a zero row of the design that changes neither R nor
+// Q^T Y^T) must give the same search: test RMSE to 1e-12 (rounding, kappa
+// ~ 1), alpha to 1e-5 (the optimum of a smooth bowl located from RMSEs equal
+// to rounding), weights to 1e-12 of those of the pivoted fit at the same
+// alpha. The test targets are 0.8 times the
+// training relation, so shrinkage helps and the optimum is an interior
+// alpha > 0; with test targets of the same relation and no noise, alpha = 0
+// wins over a grid from 0.1 and the fit is fit_ridge's (the blocked fit
+// above), bit for bit.
+TEST(SelectAlphaLarge, TheBlockedPathAgreesWithThePivotedOneAtTheThreshold) {
+  constexpr int kN = 64;
+  const int below = static_cast<int>(ngrc::kBlockedFitValues / kN) - 1;
+  const Eigen::MatrixXd features = gaussian(kN, below, 5);
+  const Eigen::RowVectorXd w = gaussian(1, kN, 6);
+  const Eigen::MatrixXd noise = 0.5 * gaussian(1, below, 7);
+  const Eigen::MatrixXd targets = w * features + noise;
+  Eigen::MatrixXd features_up = Eigen::MatrixXd::Zero(kN, below + 1);
+  Eigen::MatrixXd targets_up = Eigen::MatrixXd::Zero(1, below + 1);
+  features_up.leftCols(below) = features;
+  targets_up.leftCols(below) = targets;
+  ASSERT_LT(features.size(), ngrc::kBlockedFitValues);
+  ASSERT_GE(features_up.size(), ngrc::kBlockedFitValues);
+  const Eigen::MatrixXd test_features = gaussian(kN, 50, 8);
+
+  // The optimum shrinks by 0.8: alpha ~ sigma^2 / 4 ~ M / 4.
+  ngrc::AlphaSearchOptions options;
+  options.alpha_max = 1e6;
+  const Eigen::MatrixXd shrunk = 0.8 * w * test_features;
+  const auto a = ngrc::select_alpha(features, targets, test_features, shrunk, options);
+  const auto b = ngrc::select_alpha(features_up, targets_up, test_features, shrunk, options);
+  ASSERT_TRUE(a.fit.ok());
+  ASSERT_TRUE(b.fit.ok());
+  EXPECT_GT(a.alpha, 10.0);
+  EXPECT_LT(a.alpha, 1e6);
+  EXPECT_NEAR(b.alpha, a.alpha, 1e-5 * a.alpha);
+  EXPECT_NEAR(b.test_rmse, a.test_rmse, 1e-12 * a.test_rmse);
+  // The alphas differ at the golden section's last bracket (~1e-8), which
+  // moves W by that times dW/dlog(alpha) ~ |W|: compare b's weights with the
+  // pivoted fit at b's own alpha instead (rounding, kappa ~ 1).
+  const auto at_b = ngrc::fit_ridge(features, targets, b.alpha);
+  EXPECT_LT((b.fit.weights - at_b.weights).cwiseAbs().maxCoeff(),
+            1e-12 * at_b.weights.cwiseAbs().maxCoeff());
+  EXPECT_EQ(b.fit.rank, kN);
+  EXPECT_EQ(b.fit.samples, below + 1);
+  // One blocked factor searched twice (other targets first): the second
+  // search is select_alpha's, bit for bit.
+  const ngrc::AlphaSearchFactor factor(features_up, targets_up);
+  (void)factor.search(test_features, w * test_features, options);
+  expect_same_search(factor.search(test_features, shrunk, options), b, "blocked factor");
+
+  const Eigen::MatrixXd exact = w * features;
+  Eigen::MatrixXd exact_up = Eigen::MatrixXd::Zero(1, below + 1);
+  exact_up.leftCols(below) = exact;
+  const Eigen::MatrixXd exact_test = w * test_features;
+  // Exact targets: alpha = 0 predicts the test set to rounding. Among alphas
+  // near rounding level a tiny alpha can tie or beat it by rounding, so the
+  // grid starts at 0.1 here, where shrinkage costs far more than rounding:
+  // alpha = 0 must win, and its fit is fit_ridge's blocked fit.
+  ngrc::AlphaSearchOptions coarse;
+  coarse.log10_alpha_min = -1.0;
+  const auto c = ngrc::select_alpha(features_up, exact_up, test_features, exact_test, coarse);
+  const auto direct = ngrc::fit_ridge(features_up, exact_up, 0.0);
+  ASSERT_EQ(c.alpha, 0.0);
+  EXPECT_TRUE((c.fit.weights.array() == direct.weights.array()).all());
+  EXPECT_EQ(c.fit.condition_number, direct.condition_number);
+  EXPECT_EQ(c.fit.train_rmse, direct.train_rmse);
+  EXPECT_LT((c.fit.weights - w).cwiseAbs().maxCoeff(), 1e-13);
+}
+
 // ---- collinear features --------------------------------------------------------
 
 // Features 0..4 with row 3 = 2.5 row 1 - row 0 and row 4 = 0: two relations,

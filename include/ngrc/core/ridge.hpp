@@ -225,8 +225,11 @@ class AlphaSearchFactor {
 /// alpha > 0 the weights from the SVD, the rank of the stacked design by
 /// fit_ridge's threshold on its singular values sqrt(s_i^2 + alpha), and as
 /// condition number its kappa_2 = sigma_max / sigma_min (fit_ridge reports
-/// kappa_1(R), within a factor n_features of it). Several searches on one
-/// training set: AlphaSearchFactor.
+/// kappa_1(R), within a factor n_features of it). A design of at least
+/// kBlockedFitValues values takes fit_ridge's blocked path: its rows are
+/// streamed into R (no copy of the design), R's pivoted QR stands for the
+/// design's, and the alpha = 0 fit is fit_ridge_blocked's, bit for bit.
+/// Several searches on one training set: AlphaSearchFactor.
 [[nodiscard]] AlphaSearchResult select_alpha(const Eigen::MatrixXd& train_features,
                                              const Eigen::MatrixXd& train_targets,
                                              const Eigen::MatrixXd& test_features,
