@@ -179,7 +179,8 @@ struct AlphaSearchResult {
 /// refused at compile time). Throws InputError when the features and targets
 /// have different sample counts; empty or non-finite training data are
 /// factored as nothing, and every search then returns select_alpha's answer
-/// for them (fit_ridge's status, a NaN test RMSE).
+/// for them (fit_ridge's status, a NaN test RMSE). A moved-from factor may
+/// only be assigned to or destroyed.
 class AlphaSearchFactor {
  public:
   AlphaSearchFactor(const Eigen::MatrixXd& train_features, const Eigen::MatrixXd& train_targets);
