@@ -307,6 +307,13 @@ void finish_blocked_fit(ColPivQR& qr, const Eigen::MatrixXd& r, const Eigen::Mat
 
 }  // namespace
 
+Eigen::MatrixXd design_r_factor(const Eigen::MatrixXd& features) {
+  Eigen::MatrixXd r;
+  Eigen::MatrixXd c;
+  stream_blocked_r(features, Eigen::MatrixXd(0, features.cols()), 0.0, 0, r, c);
+  return r;
+}
+
 RidgeFit fit_ridge_blocked(const Eigen::MatrixXd& features, const Eigen::MatrixXd& targets,
                            double alpha, Eigen::Index block_rows) {
   RidgeFit fit;

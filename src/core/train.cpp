@@ -96,11 +96,12 @@ double warning_bound(const FeatureSpec& features, const std::vector<double>& sig
   const Eigen::Index m = targets.cols();
   std::vector<double> a(static_cast<std::size_t>(m), 1.0);
   if (held_out) {
-    // With the column-pivoted QR O^T P = Q R of the training design, G = O O^T
-    // = P R^T R P^T, and G^-1 G_test is similar to B B^T, B = R^-T P^T O_test:
+    // With the training design's R factor (O^T = Q_1 R_1, streamed: no copy
+    // of the design) and the column-pivoted QR R_1 P = Q_2 R, G = O O^T =
+    // P R^T R P^T, and G^-1 G_test is similar to B B^T, B = R^-T P^T O_test:
     // the nu_j are the eigenvalues of the n x n matrix B B^T. G, whose
     // condition number is the design's squared, is never formed.
-    const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(train.transpose());
+    const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(design_r_factor(train));
     const Eigen::Index n = train.rows();
     // A rank-deficient training design puts no bound on the noise's effect.
     if (qr.rank() < n) return std::numeric_limits<double>::infinity();

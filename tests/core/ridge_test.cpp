@@ -483,6 +483,26 @@ TEST(SelectAlphaLarge, TheBlockedPathAgreesWithThePivotedOneAtTheThreshold) {
   EXPECT_LT((c.fit.weights - w).cwiseAbs().maxCoeff(), 1e-13);
 }
 
+// design_r_factor: R is upper triangular with R^T R = O O^T, to rounding
+// (|R^T R - O O^T| <= c M eps |O|^2 for a backward-stable QR), over one
+// block (M = 50) and over several (M = 5000: blocks of 1024 rows).
+TEST(DesignRFactor, IsTheTriangularFactorOfTheGramMatrix) {
+  for (int m : {50, 5000}) {
+    SCOPED_TRACE(m);
+    const Eigen::MatrixXd o = gaussian(7, m, 11);
+    const Eigen::MatrixXd r = ngrc::design_r_factor(o);
+    ASSERT_EQ(r.rows(), 7);
+    ASSERT_EQ(r.cols(), 7);
+    EXPECT_TRUE((r.triangularView<Eigen::StrictlyLower>().toDenseMatrix().array() == 0.0).all());
+    const Eigen::MatrixXd gram = o * o.transpose();
+    const double scale = o.squaredNorm();
+    EXPECT_LT((r.transpose() * r - gram).cwiseAbs().maxCoeff(),
+              10.0 * m * std::numeric_limits<double>::epsilon() * scale);
+    // The tolerance is not vacuous: the Gram diagonal is O(M), about M.
+    EXPECT_GT(gram.diagonal().minCoeff(), 0.5 * m);
+  }
+}
+
 // ---- collinear features --------------------------------------------------------
 
 // Features 0..4 with row 3 = 2.5 row 1 - row 0 and row 4 = 0: two relations,

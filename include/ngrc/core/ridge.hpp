@@ -110,6 +110,13 @@ inline constexpr Eigen::Index kBlockedFitValues = Eigen::Index{1} << 20;
                                          const Eigen::MatrixXd& targets, double alpha,
                                          Eigen::Index block_rows = 0);
 
+/// The triangular factor R (n x n, upper) of a design, O^T = Q R (features
+/// n x M), without a copy of the design: its rows streamed through the
+/// blocked Householder QR of fit_ridge_blocked (extra memory O(n^2 + n
+/// max(4n, 1024))). R^T R = O O^T, so R serves wherever the Gram matrix
+/// would, with the design's condition number rather than its square.
+[[nodiscard]] Eigen::MatrixXd design_r_factor(const Eigen::MatrixXd& features);
+
 /// RMSE of W O against Y over all samples and outputs:
 /// sqrt( sum (W O - Y)^2 / (d_out M) ).
 [[nodiscard]] double prediction_rmse(const Eigen::MatrixXd& weights,

@@ -32,8 +32,9 @@
 // covariance is below the least-squares one), so the bound still holds for
 // it; the ridge's own bias alpha W is not in it. The samples of one
 // trajectory are not independent of the earlier noise, so "given the
-// designs" is a first-order statement. The nu_j come from a column-pivoted QR
-// of the training design (G itself is never formed); a rank-deficient design
+// designs" is a first-order statement. The nu_j come from the training
+// design's R factor (design_r_factor, streamed, no copy of the design) and
+// its column-pivoted QR; G itself is never formed. A rank-deficient design
 // (fewer points than features, or collinear ones) bounds nothing: no warning
 // then under noise. Without held-out samples the training
 // NRMSE is tested with a_j = 1 for every training sample (the residuals
