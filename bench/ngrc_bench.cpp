@@ -133,6 +133,26 @@ void BM_FitRidge10(benchmark::State& state) {
 }
 BENCHMARK(BM_FitRidge10);
 
+// The same fit in a reused RidgeWorkspace and RidgeFit, as a Trainer fits
+// cell after cell: no allocation after the first fit.
+void BM_FitRidgeWorkspace10(benchmark::State& state) {
+  const auto plant = ngrc::make_plant("henon");
+  ngrc::Rng rng(1);
+  ngrc::TrainingDataOptions data_options;
+  const auto data = ngrc::generate_training_data(*plant, ngrc::FeatureSpec{}, data_options, rng);
+  ngrc::RidgeWorkspace workspace;
+  ngrc::RidgeFit fit;
+  workspace.fit(data.train.features, data.train.targets, 0.0, fit);
+  const long before = g_heap.load();
+  for (auto _ : state) {
+    workspace.fit(data.train.features, data.train.targets, 0.0, fit);
+    benchmark::DoNotOptimize(fit.weights.data());
+  }
+  state.counters["allocs/fit"] = benchmark::Counter(static_cast<double>(g_heap.load() - before),
+                                                    benchmark::Counter::kAvgIterations);
+}
+BENCHMARK(BM_FitRidgeWorkspace10);
+
 // Reference kernel for BM_FitRidge10 (issue 9): the same 10 x 7 least-squares
 // fit with every size known at compile time, Householder QR without pivoting
 // (Eigen::Matrix<double, 10, 7>), plus what fit_ridge reports: the rank by
@@ -187,10 +207,14 @@ void BM_Trainer10(benchmark::State& state) {
   const auto plant = ngrc::make_plant("henon");
   ngrc::Trainer trainer(*plant, ngrc::TrainOptions{});
   std::uint64_t seed = 1;
+  (void)trainer.train(seed++);
+  const long before = g_heap.load();
   for (auto _ : state) {
     auto& result = trainer.train(seed++);
     benchmark::DoNotOptimize(result.fit.weights.data());
   }
+  state.counters["allocs/train"] = benchmark::Counter(static_cast<double>(g_heap.load() - before),
+                                                      benchmark::Counter::kAvgIterations);
 }
 BENCHMARK(BM_Trainer10);
 

@@ -125,13 +125,6 @@ PredictionNrmse prediction_nrmse(const Eigen::MatrixXd& weights, const Eigen::Ma
   return out;
 }
 
-double prediction_rmse(const Eigen::MatrixXd& weights, const Eigen::MatrixXd& features,
-                       const Eigen::MatrixXd& targets) {
-  if (targets.size() == 0) return 0.0;
-  const Eigen::MatrixXd residual = weights * features - targets;
-  return std::sqrt(residual.squaredNorm() / static_cast<double>(targets.size()));
-}
-
 namespace {
 
 // The checks and statuses shared by both fits: throws for a bad alpha or
@@ -166,67 +159,156 @@ double rank_threshold(Eigen::Index rows, Eigen::Index n) {
 
 // kappa_1(R) = |R|_1 |R^-1|_1 of the n x n upper triangle of `r`, computed
 // exactly (n is small). kappa_2(A) = kappa_2(R), and kappa_1(R) is within a
-// factor n of it; a full SVD would cost several times the fit.
+// factor n of it; a full SVD would cost several times the fit. r_full and
+// r_inv are storage (reused when already n x n).
 template <class R>
-double condition_1(const R& factor, Eigen::Index n) {
+double condition_1(const R& factor, Eigen::Index n, Eigen::MatrixXd& r_full,
+                   Eigen::MatrixXd& r_inv) {
   const auto r = factor.topLeftCorner(n, n).template triangularView<Eigen::Upper>();
-  const Eigen::MatrixXd r_inv = r.solve(Eigen::MatrixXd::Identity(n, n));
-  const Eigen::MatrixXd r_full = r;
+  // R^-1 = R \ I, as r.solve(I) evaluates it.
+  r_inv.setIdentity(n, n);
+  r.solveInPlace(r_inv);
+  r_full = r;
   return r_full.cwiseAbs().colwise().sum().maxCoeff() * r_inv.cwiseAbs().colwise().sum().maxCoeff();
+}
+
+// sqrt( sum (W O - Y)^2 / (d_out M) ), the residual W O - Y in `residual`
+// (reused when already d_out x M). W O is evaluated on its own, as in the
+// expression W O - Y, so the value is prediction_rmse's bit for bit.
+double rmse_into(Eigen::MatrixXd& residual, const Eigen::MatrixXd& weights,
+                 const Eigen::MatrixXd& features, const Eigen::MatrixXd& targets) {
+  if (targets.size() == 0) return 0.0;
+  residual.resize(targets.rows(), targets.cols());
+  residual.noalias() = weights * features;
+  residual -= targets;
+  return std::sqrt(residual.squaredNorm() / static_cast<double>(targets.size()));
 }
 
 using ColPivQR = Eigen::ColPivHouseholderQR<Eigen::MatrixXd>;
 
 // The rank-revealing QR of a design A (rows x n), A P = Q R, with the rank
-// threshold of rank_threshold.
-void factor_design(ColPivQR& qr, const Eigen::MatrixXd& design) {
+// threshold of rank_threshold. `design` may be an expression (O^T): it is
+// evaluated straight into the QR's storage.
+template <class Design>
+void factor_design(ColPivQR& qr, const Design& design) {
   qr.setThreshold(rank_threshold(design.rows(), design.cols()));
   qr.compute(design);
 }
 
+// The storage of one small fit (RidgeWorkspace): every matrix is resized to
+// the fit's shape, which reuses it when the shape repeats.
+struct FitStorage {
+  Eigen::MatrixXd design;  // [O^T; sqrt(alpha) I], alpha > 0 only
+  ColPivQR qr;
+  Eigen::MatrixXd qty;  // Q^T [Y^T; 0], then the solution in pivoted order
+  Eigen::RowVectorXd reflector_work;
+  Eigen::MatrixXd r_full;
+  Eigen::MatrixXd r_inv;
+  Eigen::MatrixXd residual;
+};
+
 // Rank, kappa_1(R), weights and training RMSE of `fit` from the QR of its
-// design (rhs: the targets, stacked like the design).
-void finish_fit_from_qr(const ColPivQR& qr, const Eigen::MatrixXd& rhs,
-                        const Eigen::MatrixXd& features, const Eigen::MatrixXd& targets,
-                        RidgeFit& fit) {
+// design A = [O^T; sqrt(alpha) I] (or O^T; A's rows past M are the ridge
+// rows, whose targets are 0), in the storage of `ws`. The weights are
+// qr.solve([Y^T; 0])^T, by the steps of Eigen's ColPivHouseholderQR::solve
+// (Q^T applied to the targets, back substitution on the leading
+// nonzeroPivots() rows, the inverse column permutation), bit for bit, on
+// reused storage.
+void finish_fit_from_qr(FitStorage& ws, const ColPivQR& qr, const Eigen::MatrixXd& features,
+                        const Eigen::MatrixXd& targets, RidgeFit& fit) {
   const Eigen::Index n = features.rows();
   const Eigen::Index m = features.cols();
   fit.rank = static_cast<int>(qr.rank());
   if (fit.rank < n) {
     fit.condition_number = std::numeric_limits<double>::infinity();
     fit.status = FitStatus::rank_deficient;
+    fit.weights.resize(0, 0);
     // With as many samples as features the gap is structural: name it.
     if (m >= n) fit.relations = collinear_features(features, static_cast<int>(n) - fit.rank);
     return;
   }
-  fit.condition_number = condition_1(qr.matrixR(), n);
-  fit.weights = qr.solve(rhs).transpose();
+  fit.condition_number = condition_1(qr.matrixR(), n, ws.r_full, ws.r_inv);
+
+  Eigen::MatrixXd& c = ws.qty;
+  c.resize(qr.rows(), targets.rows());
+  c.topRows(m) = targets.transpose();
+  c.bottomRows(qr.rows() - m).setZero();
+  fit.weights.resize(targets.rows(), n);
+  const Eigen::Index pivots = qr.nonzeroPivots();
+  if (pivots == 0) {
+    fit.weights.setZero();
+  } else {
+    qr.householderQ().setLength(pivots).adjoint().applyThisOnTheLeft(c, ws.reflector_work);
+    qr.matrixQR()
+        .topLeftCorner(pivots, pivots)
+        .triangularView<Eigen::Upper>()
+        .solveInPlace(c.topRows(pivots));
+    const auto& order = qr.colsPermutation().indices();
+    for (Eigen::Index i = 0; i < pivots; ++i) fit.weights.col(order(i)) = c.row(i).transpose();
+    for (Eigen::Index i = pivots; i < n; ++i) fit.weights.col(order(i)).setZero();
+  }
   fit.status = FitStatus::ok;
-  fit.train_rmse = prediction_rmse(fit.weights, features, targets);
+  fit.train_rmse = rmse_into(ws.residual, fit.weights, features, targets);
+}
+
+// fit_ridge below kBlockedFitValues, in the storage of `ws`; every field of
+// `fit` is set.
+void fit_small(FitStorage& ws, const Eigen::MatrixXd& features, const Eigen::MatrixXd& targets,
+               double alpha, RidgeFit& fit) {
+  fit.rank = 0;
+  fit.condition_number = 0.0;
+  fit.train_rmse = 0.0;
+  fit.relations.clear();
+  if (!prepare_fit(features, targets, alpha, fit)) {
+    fit.weights.resize(0, 0);
+    return;
+  }
+  const Eigen::Index n = features.rows();
+  const Eigen::Index m = features.cols();
+  if (alpha > 0.0) {
+    // Stacked design A = [O^T; sqrt(alpha) I].
+    ws.design.resize(m + n, n);
+    ws.design.topRows(m) = features.transpose();
+    ws.design.bottomRows(n) = std::sqrt(alpha) * Eigen::MatrixXd::Identity(n, n);
+    factor_design(ws.qr, ws.design);
+  } else {
+    factor_design(ws.qr, features.transpose());
+  }
+  finish_fit_from_qr(ws, ws.qr, features, targets, fit);
 }
 
 }  // namespace
 
+double prediction_rmse(const Eigen::MatrixXd& weights, const Eigen::MatrixXd& features,
+                       const Eigen::MatrixXd& targets) {
+  Eigen::MatrixXd residual;
+  return rmse_into(residual, weights, features, targets);
+}
+
 RidgeFit fit_ridge(const Eigen::MatrixXd& features, const Eigen::MatrixXd& targets, double alpha) {
   if (features.size() >= kBlockedFitValues) return fit_ridge_blocked(features, targets, alpha);
+  FitStorage ws;
   RidgeFit fit;
-  if (!prepare_fit(features, targets, alpha, fit)) return fit;
-  const Eigen::Index n = features.rows();
-  const Eigen::Index m = features.cols();
-
-  // Stacked design A = [O^T; sqrt(alpha) I] (the second block only if alpha > 0).
-  const Eigen::Index rows = alpha > 0.0 ? m + n : m;
-  Eigen::MatrixXd design(rows, n);
-  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(rows, targets.rows());
-  design.topRows(m) = features.transpose();
-  rhs.topRows(m) = targets.transpose();
-  if (alpha > 0.0) {
-    design.bottomRows(n) = std::sqrt(alpha) * Eigen::MatrixXd::Identity(n, n);
-  }
-  ColPivQR qr(rows, n);
-  factor_design(qr, design);
-  finish_fit_from_qr(qr, rhs, features, targets, fit);
+  fit_small(ws, features, targets, alpha, fit);
   return fit;
+}
+
+struct RidgeWorkspace::Impl {
+  FitStorage storage;
+};
+
+RidgeWorkspace::RidgeWorkspace() : impl_(std::make_unique<Impl>()) {}
+RidgeWorkspace::RidgeWorkspace(RidgeWorkspace&&) noexcept = default;
+RidgeWorkspace& RidgeWorkspace::operator=(RidgeWorkspace&&) noexcept = default;
+RidgeWorkspace::~RidgeWorkspace() = default;
+
+void RidgeWorkspace::fit(const Eigen::MatrixXd& features, const Eigen::MatrixXd& targets,
+                         double alpha, RidgeFit& fit) {
+  if (features.size() >= kBlockedFitValues) {
+    fit = fit_ridge_blocked(features, targets, alpha);
+    return;
+  }
+  fit_small(impl_->storage, features, targets, alpha, fit);
 }
 
 namespace {
@@ -299,7 +381,9 @@ void finish_blocked_fit(ColPivQR& qr, const Eigen::MatrixXd& r, const Eigen::Mat
     }
     return;
   }
-  fit.condition_number = condition_1(qr.matrixR(), n);
+  Eigen::MatrixXd r_full;
+  Eigen::MatrixXd r_inv;
+  fit.condition_number = condition_1(qr.matrixR(), n, r_full, r_inv);
   fit.weights = qr.solve(c).transpose();
   fit.status = FitStatus::ok;
   fit.train_rmse = prediction_rmse(fit.weights, features, targets);
@@ -601,7 +685,8 @@ AlphaSearchResult AlphaSearchFactor::search(const Eigen::MatrixXd& test_features
       finish_blocked_fit(qr_r, f.r_stream, f.c_stream, train_features, train_targets, 0.0,
                          best.fit);
     } else {
-      finish_fit_from_qr(qr, train_targets.transpose(), train_features, train_targets, best.fit);
+      FitStorage ws;
+      finish_fit_from_qr(ws, qr, train_features, train_targets, best.fit);
     }
   } else if (best_alpha > 0.0) {
     // The ridge weights from the SVD, W^T = V diag(s / (s^2 + alpha)) U^T Y^T.

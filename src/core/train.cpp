@@ -145,9 +145,9 @@ struct FitSettings {
 
 // The part of training shared by simulated and recorded data: the ridge fit
 // (fixed alpha or selected on the test samples), the failure statuses, the
-// RMSE and NRMSEs and the quality warning. Returns false (status set) when the
-// fit failed.
-bool fit_and_score(const FitSettings& settings, TrainResult& result) {
+// RMSE and NRMSEs and the quality warning, a fixed-alpha fit in `ridge`'s
+// storage. Returns false (status set) when the fit failed.
+bool fit_and_score(const FitSettings& settings, RidgeWorkspace& ridge, TrainResult& result) {
   const Dataset& train = result.data.train;
   const Dataset& test = result.data.test;
   if (settings.auto_alpha) {
@@ -155,7 +155,7 @@ bool fit_and_score(const FitSettings& settings, TrainResult& result) {
                                             test.targets, settings.alpha_search);
     result.fit = std::move(search.fit);
   } else {
-    result.fit = fit_ridge(train.features, train.targets, settings.alpha);
+    ridge.fit(train.features, train.targets, settings.alpha, result.fit);
   }
   switch (result.fit.status) {
     case FitStatus::ok: break;
@@ -273,7 +273,7 @@ TrainResult& Trainer::train(std::uint64_t seed) {
                              options_.alpha_search,
                              options_.data.noise_sigma,
                              options_.nrmse_warning};
-  if (!fit_and_score(settings, result)) return result;
+  if (!fit_and_score(settings, ridge_, result)) return result;
 
   TrainingInfo info;
   info.plant = plant_spec_;
@@ -380,7 +380,8 @@ TrainResult train_from_segments(std::vector<TrainingSegment> segments,
   const FitSettings settings{
       spec,     options.alpha,        options.auto_alpha, options.alpha_search,
       no_noise, options.nrmse_warning};
-  if (!fit_and_score(settings, result)) return result;
+  RidgeWorkspace ridge;
+  if (!fit_and_score(settings, ridge, result)) return result;
 
   TrainingInfo info;
   info.train_points = static_cast<int>(train_points);

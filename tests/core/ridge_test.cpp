@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -689,6 +690,148 @@ TEST(BlockedFit, FitRidgeUsesItFromTheThresholdOn) {
   ASSERT_TRUE(below.ok());
   EXPECT_NE(below.weights, below_blocked.weights);
   EXPECT_EIGEN_NEAR(below.weights, below_blocked.weights, 1e-12);
+}
+
+// ---- RidgeWorkspace ----------------------------------------------------------------
+
+void expect_same_fit(const ngrc::RidgeFit& got, const ngrc::RidgeFit& want,
+                     const std::string& where) {
+  EXPECT_EQ(got.status, want.status) << where;
+  EXPECT_EQ(got.rank, want.rank) << where;
+  EXPECT_EQ(got.alpha, want.alpha) << where;
+  EXPECT_EQ(got.samples, want.samples) << where;
+  // Bit for bit (an infinite condition number compares equal to itself).
+  EXPECT_EQ(got.condition_number, want.condition_number) << where;
+  EXPECT_EQ(got.train_rmse, want.train_rmse) << where;
+  ASSERT_EQ(got.weights.rows(), want.weights.rows()) << where;
+  ASSERT_EQ(got.weights.cols(), want.weights.cols()) << where;
+  EXPECT_EQ(got.weights, want.weights) << where;
+  ASSERT_EQ(got.relations.size(), want.relations.size()) << where;
+  for (std::size_t k = 0; k < got.relations.size(); ++k) {
+    EXPECT_EQ(got.relations[k].feature, want.relations[k].feature) << where;
+    EXPECT_EQ(got.relations[k].terms, want.relations[k].terms) << where;
+  }
+}
+
+// One workspace and one RidgeFit reused across fits of changing shape and
+// outcome, each compared with a fresh fit_ridge: nothing of a previous fit
+// (its shape, weights, relations, status) leaks into the next.
+TEST(RidgeWorkspace, ReusedStorageGivesFitRidgeForEveryShapeAndStatus) {
+  const auto henon = henon_data(10, 0, 7);
+  const auto few = henon_data(5, 0, 8);  // rank 5 < 7 at alpha 0
+  Eigen::MatrixXd collinear = gaussian(4, 30, 5);
+  collinear.row(3) = 2.0 * collinear.row(1);
+  Eigen::MatrixXd non_finite = gaussian(3, 5, 1);
+  non_finite(1, 2) = std::numeric_limits<double>::quiet_NaN();
+  const Eigen::MatrixXd wide = gaussian(6, 40, 9);
+  struct Case {
+    std::string name;
+    Eigen::MatrixXd features;
+    Eigen::MatrixXd targets;
+    double alpha;
+  };
+  const std::vector<Case> cases{
+      {"henon alpha 0", henon.train.features, henon.train.targets, 0.0},
+      {"henon alpha 1e-3", henon.train.features, henon.train.targets, 1e-3},
+      {"5 points alpha 0", few.train.features, few.train.targets, 0.0},
+      {"5 points alpha 1e-6", few.train.features, few.train.targets, 1e-6},
+      {"collinear", collinear, gaussian(2, 30, 6), 0.0},
+      {"non-finite", non_finite, gaussian(1, 5, 2), 0.0},
+      {"no data", Eigen::MatrixXd(7, 0), Eigen::MatrixXd(1, 0), 0.0},
+      {"6 x 40, 3 outputs", wide, gaussian(3, 40, 10), 0.0},
+      {"6 x 40, 3 outputs, alpha 0.5", wide, gaussian(3, 40, 10), 0.5},
+  };
+  ngrc::RidgeWorkspace workspace;
+  ngrc::RidgeFit fit;
+  // Every case after every other (and after itself).
+  for (std::size_t a = 0; a < cases.size(); ++a) {
+    for (std::size_t b = 0; b < cases.size(); ++b) {
+      for (const std::size_t k : {a, b}) {
+        const Case& c = cases[k];
+        workspace.fit(c.features, c.targets, c.alpha, fit);
+        expect_same_fit(fit, ngrc::fit_ridge(c.features, c.targets, c.alpha),
+                        cases[a].name + " then " + cases[b].name + ": " + c.name);
+      }
+    }
+  }
+  // The cases cover what they claim.
+  const auto status = [&](std::size_t k) {
+    return ngrc::fit_ridge(cases[k].features, cases[k].targets, cases[k].alpha).status;
+  };
+  EXPECT_EQ(status(0), FitStatus::ok);
+  EXPECT_EQ(status(2), FitStatus::rank_deficient);
+  EXPECT_EQ(status(3), FitStatus::ok);
+  EXPECT_EQ(status(4), FitStatus::rank_deficient);
+  EXPECT_FALSE(ngrc::fit_ridge(collinear, gaussian(2, 30, 6), 0.0).relations.empty());
+  EXPECT_EQ(status(5), FitStatus::non_finite);
+  EXPECT_EQ(status(6), FitStatus::no_data);
+}
+
+TEST(RidgeWorkspace, ErrorsAreFitRidgesAndLeaveTheWorkspaceUsable) {
+  const auto henon = henon_data(10, 0, 7);
+  ngrc::RidgeWorkspace workspace;
+  ngrc::RidgeFit fit;
+  workspace.fit(henon.train.features, henon.train.targets, 0.0, fit);
+  for (double alpha : {-1.0, std::nan("")}) {
+    std::string want;
+    try {
+      (void)ngrc::fit_ridge(henon.train.features, henon.train.targets, alpha);
+    } catch (const InputError& e) {
+      want = e.what();
+    }
+    ASSERT_FALSE(want.empty());
+    try {
+      workspace.fit(henon.train.features, henon.train.targets, alpha, fit);
+      ADD_FAILURE() << "alpha " << alpha << " accepted";
+    } catch (const InputError& e) {
+      EXPECT_EQ(std::string(e.what()), want);
+    }
+  }
+  EXPECT_THROW(workspace.fit(henon.train.features, henon.train.targets.leftCols(9), 0.0, fit),
+               InputError);
+  workspace.fit(henon.train.features, henon.train.targets, 0.0, fit);
+  expect_same_fit(fit, ngrc::fit_ridge(henon.train.features, henon.train.targets, 0.0),
+                  "after the errors");
+  EXPECT_EIGEN_NEAR(fit.weights, henon_weights(), 1e-13);
+}
+
+// fit_ridge solves by the steps of Eigen's ColPivHouseholderQR::solve on
+// reused storage: its weights are that solve's, bit for bit, on the stacked
+// design [O^T; sqrt(alpha) I] and targets [Y^T; 0] with fit_ridge's rank
+// threshold max(rows, n) eps.
+TEST(RidgeWorkspace, WeightsAreEigensPivotedQrSolveBitForBit) {
+  const auto henon = henon_data(10, 0, 11);
+  struct Case {
+    Eigen::MatrixXd features;
+    Eigen::MatrixXd targets;
+  };
+  const std::vector<Case> cases{{henon.train.features, henon.train.targets},
+                                {gaussian(5, 12, 1), gaussian(2, 12, 2)},
+                                {gaussian(9, 200, 3), gaussian(3, 200, 4)}};
+  ngrc::RidgeWorkspace workspace;
+  ngrc::RidgeFit fit;
+  for (const Case& c : cases) {
+    for (double alpha : {0.0, 1e-8, 0.3}) {
+      const Eigen::Index n = c.features.rows();
+      const Eigen::Index m = c.features.cols();
+      const Eigen::Index rows = alpha > 0.0 ? m + n : m;
+      Eigen::MatrixXd design = Eigen::MatrixXd::Zero(rows, n);
+      Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(rows, c.targets.rows());
+      design.topRows(m) = c.features.transpose();
+      rhs.topRows(m) = c.targets.transpose();
+      if (alpha > 0.0) design.bottomRows(n).diagonal().setConstant(std::sqrt(alpha));
+      Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr;
+      qr.setThreshold(static_cast<double>(std::max(rows, n)) *
+                      std::numeric_limits<double>::epsilon());
+      qr.compute(design);
+      ASSERT_EQ(qr.rank(), n);
+      const Eigen::MatrixXd want = qr.solve(rhs).transpose();
+      workspace.fit(c.features, c.targets, alpha, fit);
+      ASSERT_TRUE(fit.ok());
+      EXPECT_EQ(fit.weights, want) << n << " x " << m << ", alpha " << alpha;
+      EXPECT_EQ(ngrc::fit_ridge(c.features, c.targets, alpha).weights, want);
+    }
+  }
 }
 
 // ---- NRMSE -----------------------------------------------------------------------

@@ -106,12 +106,57 @@ TEST(SweepAllocations, RepeatedDataGenerationDoesNotAllocate) {
   }
 }
 
+// After its first fit, a RidgeWorkspace fits new data of the same shape
+// without allocating into a reused RidgeFit, and with exactly one
+// allocation (the weights) into a fresh one: the QR, the condition number,
+// the solve and the training RMSE run in its storage. The Trainer's fits
+// (alpha 0 and alpha > 0) and a three-output fit.
+TEST(SweepAllocations, RidgeWorkspaceAllocatesOnlyFreshWeights) {
+  if (!kHeapCounting) GTEST_SKIP() << kHeapCountingOff;
+  ngrc::TrainOptions o;
+  ngrc::TrainingDataGenerator generator(kHenon, o.features, o.data);
+  ngrc::TrainingData data;
+  ngrc::Rng warm_rng(1);
+  generator.generate(warm_rng, data);
+  Eigen::MatrixXd wide_targets(3, data.train.size());
+  for (const double alpha : {0.0, 1e-6}) {
+    for (const int outputs : {1, 3}) {
+      ngrc::RidgeWorkspace workspace;
+      ngrc::RidgeFit fit;
+      const auto targets = [&]() -> const Eigen::MatrixXd& {
+        if (outputs == 1) return data.train.targets;
+        for (int q = 0; q < 3; ++q) wide_targets.row(q) = (q + 1.0) * data.train.targets;
+        return wide_targets;
+      };
+      workspace.fit(data.train.features, targets(), alpha, fit);
+      EXPECT_GT(allocations([&] {
+                  ngrc::RidgeWorkspace cold;
+                  ngrc::RidgeFit first;
+                  cold.fit(data.train.features, targets(), alpha, first);
+                }),
+                1)
+          << "a first fit allocates its storage (the test could fail)";
+      for (std::uint64_t seed = 2; seed < 20; ++seed) {
+        ngrc::Rng rng(seed);
+        generator.generate(rng, data);
+        const Eigen::MatrixXd& y = targets();
+        EXPECT_EQ(allocations([&] { workspace.fit(data.train.features, y, alpha, fit); }), 0)
+            << "alpha " << alpha << ", seed " << seed;
+        ASSERT_TRUE(fit.ok());
+        ngrc::RidgeFit fresh;
+        EXPECT_EQ(allocations([&] { workspace.fit(data.train.features, y, alpha, fresh); }), 1)
+            << "alpha " << alpha << ", seed " << seed;
+      }
+    }
+  }
+}
+
 // The Trainer adds no allocation of its own: per model it allocates exactly
-// what the fit (fit_ridge, ridge.hpp: QR, weights, relations), the training
-// NRMSE (prediction_nrmse) and the Model it returns (its copies of the
-// spec, the weights, the names and the training info) allocate, measured here
-// one by one on the same data. The paper's sweep settings: 10 points,
-// alpha 0, no test points.
+// what the fit (a warm RidgeWorkspace into a fresh RidgeFit: the weights),
+// the training NRMSE (prediction_nrmse) and the Model it returns (its copies
+// of the spec, the weights, the names and the training info) allocate,
+// measured here one by one on the same data. The paper's sweep settings: 10
+// points, alpha 0, no test points.
 TEST(SweepAllocations, TrainerAllocatesOnlyTheFitAndTheModel) {
   if (!kHeapCounting) GTEST_SKIP() << kHeapCountingOff;
   ngrc::TrainOptions o;
@@ -124,7 +169,13 @@ TEST(SweepAllocations, TrainerAllocatesOnlyTheFitAndTheModel) {
     ASSERT_TRUE(r.ok());
     const Eigen::MatrixXd& f = r.data.train.features;
     const Eigen::MatrixXd& y = r.data.train.targets;
-    const long fit = allocations([&] { (void)ngrc::fit_ridge(f, y, o.alpha); });
+    ngrc::RidgeWorkspace workspace;
+    ngrc::RidgeFit warm;
+    workspace.fit(f, y, o.alpha, warm);
+    const long fit = allocations([&] {
+      ngrc::RidgeFit fresh;
+      workspace.fit(f, y, o.alpha, fresh);
+    });
     const long nrmse = allocations([&] { (void)ngrc::prediction_nrmse(r.fit.weights, f, y); });
     const ngrc::Model& m = *r.model;
     const long model = allocations([&] {

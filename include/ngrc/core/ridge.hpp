@@ -100,6 +100,31 @@ inline constexpr Eigen::Index kBlockedFitValues = Eigen::Index{1} << 20;
 [[nodiscard]] RidgeFit fit_ridge(const Eigen::MatrixXd& features, const Eigen::MatrixXd& targets,
                                  double alpha);
 
+/// fit_ridge's storage, kept from one fit to the next. A Trainer or a sweep
+/// fits design after design of one shape; after the first, a fit of the same
+/// shape allocates nothing but what a rank-deficient fit's relations need
+/// (the QR, the condition number, the solve and the training RMSE reuse the
+/// workspace, the weights reuse the storage of fit.weights). fit() is
+/// fit_ridge, bit for bit, with the same errors; designs of
+/// kBlockedFitValues values or more go to fit_ridge_blocked as there.
+class RidgeWorkspace {
+ public:
+  RidgeWorkspace();
+  RidgeWorkspace(RidgeWorkspace&&) noexcept;
+  RidgeWorkspace& operator=(RidgeWorkspace&&) noexcept;
+  RidgeWorkspace(const RidgeWorkspace&) = delete;
+  RidgeWorkspace& operator=(const RidgeWorkspace&) = delete;
+  ~RidgeWorkspace();
+
+  /// fit = fit_ridge(features, targets, alpha), every field set.
+  void fit(const Eigen::MatrixXd& features, const Eigen::MatrixXd& targets, double alpha,
+           RidgeFit& fit);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
 /// The same fit for large designs (see the top of this file): the stacked
 /// design streamed in blocks of `block_rows` rows (0: max(4 n, 1024))
 /// through a blocked Householder QR, then the pivoted QR of R. Extra memory:

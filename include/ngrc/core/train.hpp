@@ -152,6 +152,7 @@ class Trainer {
   std::vector<std::string> names_;  // the model's feature names
   PlantSpec plant_spec_;            // TrainingInfo::plant
   TrainingDataGenerator generator_;
+  RidgeWorkspace ridge_;  // the fixed-alpha fits' storage
   TrainResult result_;
 };
 
