@@ -62,10 +62,16 @@ class Child {
     std::vector<char*> argv;
     for (auto& a : argv_text) argv.push_back(a.data());
     argv.push_back(nullptr);
+    // A child that refuses its arguments exits before it reads stdin; writing
+    // to it must then fail with EPIPE (see write), not kill the test with
+    // SIGPIPE. The child gets the default disposition back before exec.
+    static const bool sigpipe_ignored = std::signal(SIGPIPE, SIG_IGN) != SIG_ERR;
+    if (!sigpipe_ignored) throw std::runtime_error("signal(SIGPIPE)");
     pid_ = ::fork();
     if (pid_ < 0) throw std::runtime_error("fork");
     if (pid_ == 0) {
       // Only async-signal-safe calls between fork and exec.
+      std::signal(SIGPIPE, SIG_DFL);
       ::dup2(in[0], STDIN_FILENO);
       ::dup2(out[1], STDOUT_FILENO);
       ::dup2(err[1], STDERR_FILENO);
@@ -98,6 +104,9 @@ class Child {
     while (!text.empty()) {
       const ssize_t n = ::write(in_, text.data(), text.size());
       if (n < 0 && errno == EINTR) continue;
+      // The child has exited without reading everything (it refused its
+      // arguments, or stopped): finish() reports its exit code and stderr.
+      if (n < 0 && errno == EPIPE) return;
       if (n <= 0) throw std::runtime_error("write to the child failed");
       text.remove_prefix(static_cast<std::size_t>(n));
     }
@@ -589,6 +598,21 @@ TEST(Serve, RefusesABadTarget) {
 TEST(Serve, RefusesZeroFallbackOutsideTheBounds) {
   expect_refused(serve_args({"--on-bad-input", "zero", "--u-min", "0.1"}),
                  "--on-bad-input zero: u = 0 is outside the actuator bounds");
+}
+
+// A refusal comes before serve reads a line: with more input than a pipe
+// holds (1 MB), the writer meets a closed pipe every time. The refusal is
+// still one clear message and exit code 1 (the harness takes EPIPE as the
+// end of the child's reading; SIGPIPE used to kill the test instead).
+TEST(Serve, ARefusalBeforeReadingIsReportedWhateverTheInput) {
+  std::string input;
+  while (input.size() < (1U << 20U)) input += state_line(reference().p1);
+  const Child::Result r = run_ngrc(serve_args({"--on-bad-input", "zero", "--u-min", "0.1"}), input);
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_EQ(r.out, "");
+  const std::vector<std::string> lines = lines_of(r.err);
+  ASSERT_EQ(lines.size(), 1U) << r.err;
+  EXPECT_NE(lines[0].find("u = 0 is outside the actuator bounds"), std::string::npos) << lines[0];
 }
 
 TEST(Serve, SequenceTargetsNeedNoPlant) {
