@@ -202,7 +202,9 @@ void BM_TrainModel10(benchmark::State& state) {
 BENCHMARK(BM_TrainModel10);
 
 // The same on one Trainer (train.hpp): what each cell of a sweep costs once
-// the checks, the feature builder, the names and the buffers are made.
+// the checks, the feature builder, the names and the buffers are made. The
+// counter allocs/train is what remains (datasets whose segments change
+// shape under the default escape rule; 0 under the paper's discard rule).
 void BM_Trainer10(benchmark::State& state) {
   const auto plant = ngrc::make_plant("henon");
   ngrc::Trainer trainer(*plant, ngrc::TrainOptions{});

@@ -21,21 +21,36 @@ constexpr int kModelVersion = 2;
 constexpr const char* kModelFormat = "ngrc-model";
 }  // namespace
 
+namespace {
+
+// Throws InputError unless `weights` is d_out x total_dim of `spec` and finite.
+void check_weights(const FeatureSpec& spec, const Eigen::MatrixXd& weights) {
+  if (weights.rows() != spec.output_dim() || weights.cols() != spec.total_dim()) {
+    throw InputError(fmt::format("model: weights are {} x {}, the features need {} x {}",
+                                 weights.rows(), weights.cols(), spec.output_dim(),
+                                 spec.total_dim()));
+  }
+  if (!weights.allFinite()) throw InputError("model: weights contain NaN or inf");
+}
+
+}  // namespace
+
 Model::Model(FeatureSpec spec, Eigen::MatrixXd weights, std::vector<std::string> feature_names,
              TrainingInfo info)
     : spec_(std::move(spec)), names_(std::move(feature_names)), info_(std::move(info)) {
   spec_.validate();
-  if (weights.rows() != spec_.output_dim() || weights.cols() != spec_.total_dim()) {
-    throw InputError(fmt::format("model: weights are {} x {}, the features need {} x {}",
-                                 weights.rows(), weights.cols(), spec_.output_dim(),
-                                 spec_.total_dim()));
-  }
-  if (!weights.allFinite()) throw InputError("model: weights contain NaN or inf");
+  check_weights(spec_, weights);
   if (static_cast<int>(names_.size()) != spec_.total_dim()) {
     throw InputError(
         fmt::format("model: {} feature names for {} features", names_.size(), spec_.total_dim()));
   }
   w_ = weights;
+}
+
+void Model::set_training(const Eigen::MatrixXd& weights, const TrainingInfo& info) {
+  check_weights(spec_, weights);
+  w_ = weights;
+  info_ = info;
 }
 
 Eigen::MatrixXd Model::control_weights() const {

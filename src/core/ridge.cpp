@@ -107,13 +107,19 @@ std::vector<FeatureRelation> collinear_features(const Eigen::MatrixXd& features,
   return relations_of_scaled_design(design, scale, gap);
 }
 
-PredictionNrmse prediction_nrmse(const Eigen::MatrixXd& weights, const Eigen::MatrixXd& features,
-                                 const Eigen::MatrixXd& targets) {
-  PredictionNrmse out;
-  if (targets.size() == 0) return out;
-  const Eigen::MatrixXd residual = weights * features - targets;
-  const Eigen::VectorXd mean = targets.rowwise().mean();
-  const Eigen::MatrixXd spread = targets.colwise() - mean;
+void prediction_nrmse(const Eigen::MatrixXd& weights, const Eigen::MatrixXd& features,
+                      const Eigen::MatrixXd& targets, NrmseStorage& storage, PredictionNrmse& out) {
+  out.per_output.clear();
+  out.pooled = 0.0;
+  if (targets.size() == 0) return;
+  // W O is evaluated on its own, as in the expression W O - Y.
+  Eigen::MatrixXd& residual = storage.residual;
+  residual.resize(targets.rows(), targets.cols());
+  residual.noalias() = weights * features;
+  residual -= targets;
+  storage.mean = targets.rowwise().mean();
+  storage.spread = targets.colwise() - storage.mean;
+  const Eigen::MatrixXd& spread = storage.spread;
   const auto ratio = [](double err2, double var2) {
     if (var2 > 0.0) return std::sqrt(err2 / var2);
     return err2 == 0.0 ? 0.0 : std::numeric_limits<double>::infinity();
@@ -122,6 +128,13 @@ PredictionNrmse prediction_nrmse(const Eigen::MatrixXd& weights, const Eigen::Ma
     out.per_output.push_back(ratio(residual.row(q).squaredNorm(), spread.row(q).squaredNorm()));
   }
   out.pooled = ratio(residual.squaredNorm(), spread.squaredNorm());
+}
+
+PredictionNrmse prediction_nrmse(const Eigen::MatrixXd& weights, const Eigen::MatrixXd& features,
+                                 const Eigen::MatrixXd& targets) {
+  NrmseStorage storage;
+  PredictionNrmse out;
+  prediction_nrmse(weights, features, targets, storage, out);
   return out;
 }
 

@@ -143,11 +143,22 @@ struct FitSettings {
   double nrmse_warning;
 };
 
+// What fit_and_score computes in: the fixed-alpha fit's and the NRMSEs'
+// storage, and the NRMSEs to move into the result (their capacity reused).
+struct ScoreStorage {
+  RidgeWorkspace& ridge;
+  Eigen::MatrixXd& weights;     // storage for the fixed-alpha fit's weights
+  NrmseStorage& train_storage;  // one each: the two sample counts differ
+  NrmseStorage& test_storage;
+  PredictionNrmse& train_nrmse;
+  PredictionNrmse& test_nrmse;
+};
+
 // The part of training shared by simulated and recorded data: the ridge fit
 // (fixed alpha or selected on the test samples), the failure statuses, the
-// RMSE and NRMSEs and the quality warning, a fixed-alpha fit in `ridge`'s
-// storage. Returns false (status set) when the fit failed.
-bool fit_and_score(const FitSettings& settings, RidgeWorkspace& ridge, TrainResult& result) {
+// RMSE and NRMSEs and the quality warning, in `storage`. Returns false
+// (status set) when the fit failed.
+bool fit_and_score(const FitSettings& settings, ScoreStorage storage, TrainResult& result) {
   const Dataset& train = result.data.train;
   const Dataset& test = result.data.test;
   if (settings.auto_alpha) {
@@ -155,7 +166,8 @@ bool fit_and_score(const FitSettings& settings, RidgeWorkspace& ridge, TrainResu
                                             test.targets, settings.alpha_search);
     result.fit = std::move(search.fit);
   } else {
-    ridge.fit(train.features, train.targets, settings.alpha, result.fit);
+    result.fit.weights.swap(storage.weights);
+    storage.ridge.fit(train.features, train.targets, settings.alpha, result.fit);
   }
   switch (result.fit.status) {
     case FitStatus::ok: break;
@@ -168,11 +180,16 @@ bool fit_and_score(const FitSettings& settings, RidgeWorkspace& ridge, TrainResu
     case FitStatus::non_finite:
     case FitStatus::no_data: result.status = TrainStatus::non_finite; return false;
   }
-  if (test.size() > 0)
-    result.test_rmse = prediction_rmse(result.fit.weights, test.features, test.targets);
-  result.train_nrmse = prediction_nrmse(result.fit.weights, train.features, train.targets);
-  if (test.size() > 0)
-    result.test_nrmse = prediction_nrmse(result.fit.weights, test.features, test.targets);
+  if (test.size() > 0) {
+    prediction_nrmse(result.fit.weights, test.features, test.targets, storage.test_storage,
+                     result.test_nrmse.emplace(std::move(storage.test_nrmse)));
+    // prediction_rmse on the held-out samples, from the residual W O - Y
+    // that prediction_nrmse left in the storage (the same value, bit for bit).
+    result.test_rmse = std::sqrt(storage.test_storage.residual.squaredNorm() /
+                                 static_cast<double>(test.targets.size()));
+  }
+  prediction_nrmse(result.fit.weights, train.features, train.targets, storage.train_storage,
+                   result.train_nrmse.emplace(std::move(storage.train_nrmse)));
   const bool held_out = result.test_nrmse.has_value();
   const double score = held_out ? result.test_nrmse->pooled : result.train_nrmse->pooled;
   const double bound = warning_bound(
@@ -252,9 +269,18 @@ Trainer::Trainer(const Plant& plant, const TrainOptions& options)
 
 TrainResult& Trainer::train(std::uint64_t seed) {
   TrainResult& result = result_;
-  // Everything but the data's storage starts afresh, as in a new TrainResult.
+  // Everything starts afresh, as in a new TrainResult; the storage of the
+  // data, the fit's weights, the model and the NRMSEs is kept for reuse. A
+  // model moved out of the result (or of its optional) is not reused.
   result.status = TrainStatus::ok;
+  if (result.model && result.model->feature_names().size() == names_.size() &&
+      result.model->spec() == options_.features) {
+    spare_model_ = std::move(result.model);
+  }
   result.model.reset();
+  if (result.train_nrmse) spare_train_nrmse_ = std::move(*result.train_nrmse);
+  if (result.test_nrmse) spare_test_nrmse_ = std::move(*result.test_nrmse);
+  if (result.fit.weights.size() > 0) spare_weights_.swap(result.fit.weights);
   result.fit = RidgeFit{};
   result.test_rmse.reset();
   result.train_nrmse.reset();
@@ -273,9 +299,22 @@ TrainResult& Trainer::train(std::uint64_t seed) {
                              options_.alpha_search,
                              options_.data.noise_sigma,
                              options_.nrmse_warning};
-  if (!fit_and_score(settings, ridge_, result)) return result;
+  if (!fit_and_score(settings,
+                     {ridge_, spare_weights_, train_nrmse_storage_, test_nrmse_storage_,
+                      spare_train_nrmse_, spare_test_nrmse_},
+                     result)) {
+    return result;
+  }
 
-  TrainingInfo info;
+  // A fresh info, but in the kept one's storage: the fields that hold
+  // storage (the plant's description, the noise levels) are carried over the
+  // reset and then assigned.
+  TrainingInfo& info = info_;
+  PlantSpec plant = std::move(info.plant);
+  std::vector<double> noise_sigma = std::move(info.noise_sigma);
+  info = TrainingInfo{};
+  info.plant = std::move(plant);
+  info.noise_sigma = std::move(noise_sigma);
   info.plant = plant_spec_;
   info.seed = seed;
   info.train_points = options_.data.train_points;
@@ -284,7 +323,13 @@ TrainResult& Trainer::train(std::uint64_t seed) {
   info.noise_sigma = options_.data.noise_sigma;
   info.restarts = result.data.restarts;
   record_fit(result, options_.auto_alpha, info);
-  result.model.emplace(options_.features, result.fit.weights, names_, std::move(info));
+  if (spare_model_) {
+    spare_model_->set_training(result.fit.weights, info);
+    result.model = std::move(spare_model_);
+    spare_model_.reset();
+  } else {
+    result.model.emplace(options_.features, result.fit.weights, names_, info);
+  }
   return result;
 }
 
@@ -381,7 +426,16 @@ TrainResult train_from_segments(std::vector<TrainingSegment> segments,
       spec,     options.alpha,        options.auto_alpha, options.alpha_search,
       no_noise, options.nrmse_warning};
   RidgeWorkspace ridge;
-  if (!fit_and_score(settings, ridge, result)) return result;
+  Eigen::MatrixXd weights;
+  NrmseStorage train_storage;
+  NrmseStorage test_storage;
+  PredictionNrmse train_nrmse;
+  PredictionNrmse test_nrmse;
+  if (!fit_and_score(settings,
+                     {ridge, weights, train_storage, test_storage, train_nrmse, test_nrmse},
+                     result)) {
+    return result;
+  }
 
   TrainingInfo info;
   info.train_points = static_cast<int>(train_points);

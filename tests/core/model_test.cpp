@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "ngrc/core/error.hpp"
 #include "ngrc/core/plants/henon.hpp"
@@ -74,6 +75,47 @@ TEST(ModelErrors, WeightsMustMatchTheSpecAndBeFinite) {
   FeatureSpec bad;
   bad.skip = 0;
   EXPECT_THROW(Model(bad, Eigen::MatrixXd::Zero(1, 7), kNames, {}), InputError);
+}
+
+// set_training: the same model as one constructed with the new weights and
+// info (every field, as the file records it), and on bad weights the
+// constructor's error with the model left as it was.
+TEST(Model, SetTrainingEqualsAFreshModelAndRefusesWhatTheConstructorRefuses) {
+  Model model = henon_model();
+  Eigen::MatrixXd w(1, 7);
+  w << 0.5, 1.0, 0.25, 1.0, -1.2, 0.125, -0.5;
+  ngrc::TrainingInfo info;
+  info.plant.name = "lozi";
+  info.plant.parameters = {{"a", 1.7}};
+  info.seed = 7;
+  info.noise_sigma = {1e-3, 0.0};
+  info.alpha = 1e-6;
+  info.alpha_mode = "auto";
+  info.test_nrmse = 0.25;
+  model.set_training(w, info);
+  const Model fresh(FeatureSpec{}, w, kNames, info);
+  EXPECT_EQ(model.to_json().dump(), fresh.to_json().dump());
+
+  const std::string before = model.to_json().dump();
+  Eigen::MatrixXd nan = w;
+  nan(0, 2) = std::nan("");
+  for (const Eigen::MatrixXd& bad : {Eigen::MatrixXd(Eigen::MatrixXd::Zero(1, 6)),
+                                     Eigen::MatrixXd(Eigen::MatrixXd::Zero(2, 7)), nan}) {
+    std::string want;
+    try {
+      (void)Model(FeatureSpec{}, bad, kNames, info);
+    } catch (const InputError& e) {
+      want = e.what();
+    }
+    ASSERT_FALSE(want.empty());
+    try {
+      model.set_training(bad, ngrc::TrainingInfo{});
+      ADD_FAILURE() << "accepted " << bad.rows() << " x " << bad.cols();
+    } catch (const InputError& e) {
+      EXPECT_EQ(std::string(e.what()), want);
+    }
+    EXPECT_EQ(model.to_json().dump(), before);
+  }
 }
 
 // ---- the split and the predictions --------------------------------------------------

@@ -11,6 +11,7 @@
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "heap_counter.hpp"
@@ -151,44 +152,43 @@ TEST(SweepAllocations, RidgeWorkspaceAllocatesOnlyFreshWeights) {
   }
 }
 
-// The Trainer adds no allocation of its own: per model it allocates exactly
-// what the fit (a warm RidgeWorkspace into a fresh RidgeFit: the weights),
-// the training NRMSE (prediction_nrmse) and the Model it returns (its copies
-// of the spec, the weights, the names and the training info) allocate,
-// measured here one by one on the same data. The paper's sweep settings: 10
-// points, alpha 0, no test points.
-TEST(SweepAllocations, TrainerAllocatesOnlyTheFitAndTheModel) {
+// Once warm, a Trainer trains model after model without allocating: the
+// data (TrainingDataGenerator), the fit (RidgeWorkspace), the NRMSEs
+// (NrmseStorage), the training info and the model (Model::set_training) all
+// reuse the storage of the previous training. The paper's sweep settings (10
+// points, alpha 0, no test points, the discard rule), and 15 + 8 points at
+// alpha 1e-9 with held-out samples. Not covered: trainings with process
+// noise and held-out samples, whose warning bound factors the design.
+TEST(SweepAllocations, AWarmTrainerDoesNotAllocate) {
   if (!kHeapCounting) GTEST_SKIP() << kHeapCountingOff;
-  ngrc::TrainOptions o;
-  o.data.on_escape = ngrc::EscapeAction::discard;
-  ngrc::Trainer trainer(kHenon, o);
-  (void)trainer.train(1);
-  for (std::uint64_t seed = 2; seed < 20; ++seed) {
-    const long total = allocations([&] { (void)trainer.train(seed); });
-    const ngrc::TrainResult& r = trainer.result();
-    ASSERT_TRUE(r.ok());
-    const Eigen::MatrixXd& f = r.data.train.features;
-    const Eigen::MatrixXd& y = r.data.train.targets;
-    ngrc::RidgeWorkspace workspace;
-    ngrc::RidgeFit warm;
-    workspace.fit(f, y, o.alpha, warm);
-    const long fit = allocations([&] {
-      ngrc::RidgeFit fresh;
-      workspace.fit(f, y, o.alpha, fresh);
-    });
-    const long nrmse = allocations([&] { (void)ngrc::prediction_nrmse(r.fit.weights, f, y); });
-    const ngrc::Model& m = *r.model;
-    const long model = allocations([&] {
-      ngrc::TrainingInfo info;
-      info.plant = m.info().plant;
-      info.noise_sigma = m.info().noise_sigma;
-      info.alpha_mode = m.info().alpha_mode;
-      const ngrc::Model copy(m.spec(), m.weights(), m.feature_names(), std::move(info));
-      EXPECT_EQ(copy.weights().size(), m.weights().size());
-    });
-    EXPECT_EQ(total, fit + nrmse + model)
-        << "seed " << seed << ": fit " << fit << ", nrmse " << nrmse << ", model " << model;
+  ngrc::TrainOptions paper;
+  paper.data.on_escape = ngrc::EscapeAction::discard;
+  ngrc::TrainOptions held_out;
+  held_out.data.train_points = 15;
+  held_out.data.test_points = 8;
+  held_out.data.on_escape = ngrc::EscapeAction::discard;
+  held_out.alpha = 1e-9;
+  for (const ngrc::TrainOptions& o : {paper, held_out}) {
+    ngrc::Trainer trainer(kHenon, o);
+    (void)trainer.train(1);
+    (void)trainer.train(2);
+    for (std::uint64_t seed = 3; seed < 40; ++seed) {
+      EXPECT_EQ(allocations([&] { (void)trainer.train(seed); }), 0) << "seed " << seed;
+      const ngrc::TrainResult& r = trainer.result();
+      ASSERT_TRUE(r.ok()) << "seed " << seed;
+      ASSERT_TRUE(r.model.has_value());
+      EXPECT_EQ(r.model->info().seed, seed);
+      EXPECT_EQ(r.test_nrmse.has_value(), o.data.test_points > 0);
+    }
   }
+  // The count can fail: a trainer whose model is moved out allocates the
+  // next one.
+  ngrc::Trainer trainer(kHenon, paper);
+  (void)trainer.train(1);
+  (void)trainer.train(2);
+  const ngrc::Model taken = std::move(*trainer.result().model);
+  EXPECT_GT(allocations([&] { (void)trainer.train(3); }), 0);
+  EXPECT_EQ(taken.info().seed, 2U);
 }
 
 }  // namespace

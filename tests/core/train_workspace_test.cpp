@@ -8,6 +8,8 @@
 #include <algorithm>
 #include <cstdint>
 #include <cstring>
+#include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -50,13 +52,23 @@ void expect_same(const TrainResult& a, const TrainResult& b) {
   EXPECT_EQ(a.status, b.status);
   expect_same_data(a.data, b.data);
   EXPECT_TRUE(same(a.fit.weights, b.fit.weights));
+  EXPECT_EQ(a.fit.status, b.fit.status);
   EXPECT_EQ(a.fit.rank, b.fit.rank);
   EXPECT_EQ(a.fit.alpha, b.fit.alpha);
+  EXPECT_EQ(a.fit.samples, b.fit.samples);
+  EXPECT_EQ(a.fit.condition_number, b.fit.condition_number);
+  EXPECT_EQ(a.fit.train_rmse, b.fit.train_rmse);
   EXPECT_EQ(a.test_rmse, b.test_rmse);
   EXPECT_EQ(a.train_nrmse.has_value(), b.train_nrmse.has_value());
-  if (a.train_nrmse && b.train_nrmse) EXPECT_EQ(a.train_nrmse->pooled, b.train_nrmse->pooled);
+  if (a.train_nrmse && b.train_nrmse) {
+    EXPECT_EQ(a.train_nrmse->pooled, b.train_nrmse->pooled);
+    EXPECT_EQ(a.train_nrmse->per_output, b.train_nrmse->per_output);
+  }
   EXPECT_EQ(a.test_nrmse.has_value(), b.test_nrmse.has_value());
-  if (a.test_nrmse && b.test_nrmse) EXPECT_EQ(a.test_nrmse->pooled, b.test_nrmse->pooled);
+  if (a.test_nrmse && b.test_nrmse) {
+    EXPECT_EQ(a.test_nrmse->pooled, b.test_nrmse->pooled);
+    EXPECT_EQ(a.test_nrmse->per_output, b.test_nrmse->per_output);
+  }
   EXPECT_EQ(a.collinear, b.collinear);
   EXPECT_EQ(a.warning, b.warning);
   EXPECT_EQ(a.brief_report(), b.brief_report());
@@ -68,6 +80,8 @@ void expect_same(const TrainResult& a, const TrainResult& b) {
   EXPECT_EQ(a.model->info().seed, b.model->info().seed);
   EXPECT_EQ(a.model->info().restarts, b.model->info().restarts);
   EXPECT_TRUE(a.model->info().plant == b.model->info().plant);
+  // The whole model as its file records it: every field of the training info.
+  EXPECT_EQ(a.model->to_json().dump(), b.model->to_json().dump());
 }
 
 // Options whose datasets differ in shape from seed to seed: a small box the
@@ -156,6 +170,47 @@ TEST(Trainer, AutoAlphaAndNoiseMatchFreshTraining) {
   o.data.noise_sigma = {1e-3, 1e-3};
   o.auto_alpha = true;
   check_sequence(o, 10);
+}
+
+TEST(Trainer, FixedAlphaWithHeldOutSamplesMatchesFreshTraining) {
+  TrainOptions o;
+  o.data.train_points = 15;
+  o.data.test_points = 8;
+  o.data.noise_sigma = {1e-4, 0.0};
+  o.alpha = 1e-9;
+  check_sequence(o, 12);
+}
+
+// The Trainer reuses the previous result's model only while the result still
+// holds it: a model moved out (from the optional, or out of it) stays the
+// caller's, and the next training is still a fresh train_model's.
+TEST(Trainer, ModelsMovedOutOfTheResultStayIntact) {
+  const TrainOptions o;
+  ngrc::Trainer trainer(kHenon, o);
+  const auto fresh = [&](std::uint64_t seed) {
+    TrainOptions f = o;
+    f.seed = seed;
+    return ngrc::train_model(kHenon, f);
+  };
+  std::vector<ngrc::Model> kept;
+  for (std::uint64_t seed = 1; seed <= 9; ++seed) {
+    TrainResult& got = trainer.train(seed);
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    const TrainResult expected = fresh(seed);
+    expect_same(got, expected);
+    ASSERT_TRUE(got.model.has_value());
+    if (seed % 3 == 1) kept.push_back(std::move(*got.model));  // the optional stays engaged
+    if (seed % 3 == 2) {
+      std::optional<ngrc::Model> taken = std::move(got.model);
+      kept.push_back(std::move(*taken));
+    }
+  }
+  ASSERT_EQ(kept.size(), 6U);
+  const std::vector<std::uint64_t> seeds{1, 2, 4, 5, 7, 8};
+  for (std::size_t k = 0; k < kept.size(); ++k) {
+    const TrainResult expected = fresh(seeds[k]);
+    EXPECT_EQ(kept[k].to_json().dump(), expected.model->to_json().dump()) << "seed " << seeds[k];
+  }
 }
 
 TEST(TrainingDataGenerator, MatchesGenerateTrainingData) {

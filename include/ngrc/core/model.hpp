@@ -82,6 +82,13 @@ class Model {
   Model(FeatureSpec spec, Eigen::MatrixXd weights, std::vector<std::string> feature_names,
         TrainingInfo info);
 
+  /// The same model retrained: new weights and training info, the spec and
+  /// the feature names kept, in the model's own storage (a Trainer does this
+  /// for model after model without allocating). Throws InputError as the
+  /// constructor for the weights' shape or a non-finite weight, and then
+  /// leaves the model as it was.
+  void set_training(const Eigen::MatrixXd& weights, const TrainingInfo& info);
+
   [[nodiscard]] const FeatureSpec& spec() const { return spec_; }
   [[nodiscard]] const RowMatrix& weights() const { return w_; }
   [[nodiscard]] const std::vector<std::string>& feature_names() const { return names_; }

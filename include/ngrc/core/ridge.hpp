@@ -171,6 +171,20 @@ struct PredictionNrmse {
                                                const Eigen::MatrixXd& features,
                                                const Eigen::MatrixXd& targets);
 
+/// The residual, mean and spread prediction_nrmse computes, kept from one
+/// call to the next (each reused when it has the shape already).
+struct NrmseStorage {
+  Eigen::MatrixXd residual;
+  Eigen::VectorXd mean;
+  Eigen::MatrixXd spread;
+};
+
+/// prediction_nrmse(weights, features, targets) into `out`, bit for bit, on
+/// kept storage: with `storage` and out.per_output's capacity warm, no
+/// allocation.
+void prediction_nrmse(const Eigen::MatrixXd& weights, const Eigen::MatrixXd& features,
+                      const Eigen::MatrixXd& targets, NrmseStorage& storage, PredictionNrmse& out);
+
 /// Caps of AlphaSearchOptions: the grid has points_per_decade per decade over
 /// at most 300 decades, and each refinement step is one solve.
 inline constexpr int kMaxPointsPerDecade = 1000;

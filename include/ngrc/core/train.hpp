@@ -133,9 +133,13 @@ inline constexpr double kWarningFalseAlarm = 1e-6;
 /// plant's description are made once, and each model is trained in the
 /// buffers of the previous one (TrainingDataGenerator). train(seed) gives
 /// exactly what train_model(plant, options with .seed = seed) gives
-/// (train_model is this class, used once). Per model only the fit (ridge.hpp:
-/// its QR, weights and scores) and the Model (its own copies of the spec,
-/// names and info) allocate. Holds `plant` by reference; one per thread.
+/// (train_model is this class, used once). Once warm it allocates nothing:
+/// the fit (RidgeWorkspace), the NRMSEs (NrmseStorage), the training info and
+/// the previous result's model (Model::set_training) reuse their storage.
+/// What still allocates: datasets of a new shape (segments under the
+/// `segment` escape rule), a model moved out of the result, the warning
+/// bound under process noise with held-out samples, and auto alpha.
+/// Holds `plant` by reference; one per thread.
 class Trainer {
  public:
   /// Throws InputError as train_model (options.seed is not used).
@@ -152,7 +156,19 @@ class Trainer {
   std::vector<std::string> names_;  // the model's feature names
   PlantSpec plant_spec_;            // TrainingInfo::plant
   TrainingDataGenerator generator_;
-  RidgeWorkspace ridge_;  // the fixed-alpha fits' storage
+  // What train() reuses from one model to the next, so that a training
+  // allocates nothing once warm: the fits' and the NRMSEs' storage, the
+  // training info, and the previous result's weights, model and NRMSEs
+  // (taken out of the result when a train starts, given back when it
+  // succeeds).
+  RidgeWorkspace ridge_;
+  Eigen::MatrixXd spare_weights_;
+  NrmseStorage train_nrmse_storage_;
+  NrmseStorage test_nrmse_storage_;
+  TrainingInfo info_;
+  std::optional<Model> spare_model_;
+  PredictionNrmse spare_train_nrmse_;
+  PredictionNrmse spare_test_nrmse_;
   TrainResult result_;
 };
 
