@@ -22,6 +22,7 @@
 #include "ngrc/core/online_controller.hpp"
 #include "ngrc/core/orbits.hpp"
 #include "ngrc/core/output_folder.hpp"
+#include "ngrc/core/pivoted_qr.hpp"
 #include "ngrc/core/plant.hpp"
 #include "ngrc/core/plants/flow.hpp"
 #include "ngrc/core/plants/henon.hpp"

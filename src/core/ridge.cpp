@@ -9,6 +9,7 @@
 #include <limits>
 
 #include "ngrc/core/error.hpp"
+#include "ngrc/core/pivoted_qr.hpp"
 
 namespace ngrc {
 
@@ -212,60 +213,101 @@ void factor_design(ColPivQR& qr, const Design& design) {
 // the fit's shape, which reuses it when the shape repeats.
 struct FitStorage {
   Eigen::MatrixXd design;  // [O^T; sqrt(alpha) I], alpha > 0 only
-  ColPivQR qr;
-  Eigen::MatrixXd qty;  // Q^T [Y^T; 0], then the solution in pivoted order
+  PivotedQr small_qr;      // up to PivotedQr::kMaxCols features
+  ColPivQR qr;             // more features
+  Eigen::MatrixXd qty;     // Q^T [Y^T; 0], then the solution in pivoted order
   Eigen::RowVectorXd reflector_work;
   Eigen::MatrixXd r_full;
   Eigen::MatrixXd r_inv;
   Eigen::MatrixXd residual;
 };
 
-// Rank, kappa_1(R), weights and training RMSE of `fit` from the QR of its
-// design A = [O^T; sqrt(alpha) I] (or O^T; A's rows past M are the ridge
-// rows, whose targets are 0), in the storage of `ws`. The weights are
-// qr.solve([Y^T; 0])^T, by the steps of Eigen's ColPivHouseholderQR::solve
-// (Q^T applied to the targets, back substitution on the leading
-// nonzeroPivots() rows, the inverse column permutation), bit for bit, on
-// reused storage.
-void finish_fit_from_qr(FitStorage& ws, const ColPivQR& qr, const Eigen::MatrixXd& features,
-                        const Eigen::MatrixXd& targets, RidgeFit& fit) {
+// The status of a fit whose design has rank `rank` < n: no weights, and
+// with as many samples as features the gap is structural, so it is named.
+void set_rank_deficient(const Eigen::MatrixXd& features, Eigen::Index rank, RidgeFit& fit) {
   const Eigen::Index n = features.rows();
-  const Eigen::Index m = features.cols();
-  fit.rank = static_cast<int>(qr.rank());
-  if (fit.rank < n) {
-    fit.condition_number = std::numeric_limits<double>::infinity();
-    fit.status = FitStatus::rank_deficient;
-    fit.weights.resize(0, 0);
-    // With as many samples as features the gap is structural: name it.
-    if (m >= n) fit.relations = collinear_features(features, static_cast<int>(n) - fit.rank);
-    return;
-  }
-  fit.condition_number = condition_1(qr.matrixR(), n, ws.r_full, ws.r_inv);
+  fit.rank = static_cast<int>(rank);
+  fit.condition_number = std::numeric_limits<double>::infinity();
+  fit.status = FitStatus::rank_deficient;
+  fit.weights.resize(0, 0);
+  if (features.cols() >= n)
+    fit.relations = collinear_features(features, static_cast<int>(n - rank));
+}
 
-  Eigen::MatrixXd& c = ws.qty;
-  c.resize(qr.rows(), targets.rows());
+// [Y^T; 0] (rows x d_out) in `c`: the targets of the design's rows, the
+// ridge rows' targets 0.
+void stacked_targets(const Eigen::MatrixXd& targets, Eigen::Index rows, Eigen::MatrixXd& c) {
+  const Eigen::Index m = targets.cols();
+  c.resize(rows, targets.rows());
   c.topRows(m) = targets.transpose();
-  c.bottomRows(qr.rows() - m).setZero();
-  fit.weights.resize(targets.rows(), n);
+  c.bottomRows(rows - m).setZero();
+}
+
+// kappa_1(R) and the solution z of R z = Q^T [Y^T; 0] in pivoted order in
+// the leading nonzero pivots rows of `c` (which holds [Y^T; 0]), for Eigen's
+// QR: by the steps of ColPivHouseholderQR::solve (Q^T applied to the
+// targets, back substitution on the leading nonzeroPivots() rows), bit for
+// bit, on reused storage. Returns the number of nonzero pivots.
+Eigen::Index condition_and_solve(FitStorage& ws, const ColPivQR& qr, Eigen::MatrixXd& c,
+                                 double& condition_number) {
+  condition_number = condition_1(qr.matrixR(), qr.cols(), ws.r_full, ws.r_inv);
   const Eigen::Index pivots = qr.nonzeroPivots();
-  if (pivots == 0) {
-    fit.weights.setZero();
-  } else {
+  if (pivots > 0) {
     qr.householderQ().setLength(pivots).adjoint().applyThisOnTheLeft(c, ws.reflector_work);
     qr.matrixQR()
         .topLeftCorner(pivots, pivots)
         .triangularView<Eigen::Upper>()
         .solveInPlace(c.topRows(pivots));
-    const auto& order = qr.colsPermutation().indices();
-    for (Eigen::Index i = 0; i < pivots; ++i) fit.weights.col(order(i)) = c.row(i).transpose();
-    for (Eigen::Index i = pivots; i < n; ++i) fit.weights.col(order(i)).setZero();
   }
+  return pivots;
+}
+
+// The same for the small-design QR (pivoted_qr.hpp), by its own steps in the
+// same order.
+Eigen::Index condition_and_solve(FitStorage& /*ws*/, const PivotedQr& qr, Eigen::MatrixXd& c,
+                                 double& condition_number) {
+  condition_number = qr.condition_1();
+  const Eigen::Index pivots = qr.nonzero_pivots();
+  qr.apply_qt(c, pivots);
+  qr.solve_upper(c, pivots);
+  return pivots;
+}
+
+Eigen::Index pivot_column(const ColPivQR& qr, Eigen::Index i) {
+  return qr.colsPermutation().indices()(i);
+}
+Eigen::Index pivot_column(const PivotedQr& qr, Eigen::Index i) {
+  return qr.permutation(i);
+}
+
+// Rank, kappa_1(R), weights and training RMSE of `fit` from the QR of its
+// design A = [O^T; sqrt(alpha) I] (or O^T; A's rows past M are the ridge
+// rows, whose targets are 0), in the storage of `ws`. The weights are
+// qr.solve([Y^T; 0])^T: z from condition_and_solve, then the inverse column
+// permutation (zero for the pivots past the nonzero ones).
+template <class Qr>
+void finish_fit_from_qr(FitStorage& ws, const Qr& qr, const Eigen::MatrixXd& features,
+                        const Eigen::MatrixXd& targets, RidgeFit& fit) {
+  const Eigen::Index n = features.rows();
+  if (qr.rank() < n) {
+    set_rank_deficient(features, qr.rank(), fit);
+    return;
+  }
+  fit.rank = static_cast<int>(n);
+  Eigen::MatrixXd& c = ws.qty;
+  stacked_targets(targets, qr.rows(), c);
+  const Eigen::Index pivots = condition_and_solve(ws, qr, c, fit.condition_number);
+  fit.weights.resize(targets.rows(), n);
+  for (Eigen::Index i = 0; i < pivots; ++i)
+    fit.weights.col(pivot_column(qr, i)) = c.row(i).transpose();
+  for (Eigen::Index i = pivots; i < n; ++i) fit.weights.col(pivot_column(qr, i)).setZero();
   fit.status = FitStatus::ok;
   fit.train_rmse = rmse_into(ws.residual, fit.weights, features, targets);
 }
 
 // fit_ridge below kBlockedFitValues, in the storage of `ws`; every field of
-// `fit` is set.
+// `fit` is set. Designs of up to PivotedQr::kMaxCols features are factored
+// by PivotedQr, larger ones by Eigen's ColPivHouseholderQR.
 void fit_small(FitStorage& ws, const Eigen::MatrixXd& features, const Eigen::MatrixXd& targets,
                double alpha, RidgeFit& fit) {
   fit.rank = 0;
@@ -278,16 +320,27 @@ void fit_small(FitStorage& ws, const Eigen::MatrixXd& features, const Eigen::Mat
   }
   const Eigen::Index n = features.rows();
   const Eigen::Index m = features.cols();
+  const bool small = n <= PivotedQr::kMaxCols;
   if (alpha > 0.0) {
     // Stacked design A = [O^T; sqrt(alpha) I].
     ws.design.resize(m + n, n);
     ws.design.topRows(m) = features.transpose();
     ws.design.bottomRows(n) = std::sqrt(alpha) * Eigen::MatrixXd::Identity(n, n);
-    factor_design(ws.qr, ws.design);
+    if (small) {
+      ws.small_qr.compute(ws.design, rank_threshold(m + n, n));
+    } else {
+      factor_design(ws.qr, ws.design);
+    }
+  } else if (small) {
+    ws.small_qr.compute(features.transpose(), rank_threshold(m, n));
   } else {
     factor_design(ws.qr, features.transpose());
   }
-  finish_fit_from_qr(ws, ws.qr, features, targets, fit);
+  if (small) {
+    finish_fit_from_qr(ws, ws.small_qr, features, targets, fit);
+  } else {
+    finish_fit_from_qr(ws, ws.qr, features, targets, fit);
+  }
 }
 
 }  // namespace
@@ -495,6 +548,10 @@ struct AlphaSearchFactor::Impl {
   Eigen::MatrixXd r_stream;
   Eigen::MatrixXd c_stream;
   ColPivQR qr;
+  // Unblocked designs of up to PivotedQr::kMaxCols features: fit_ridge's
+  // factorisation of them, in place of `qr`.
+  bool small = false;
+  PivotedQr small_qr;
   Eigen::VectorXd s;
   Eigen::MatrixXd v;
   Eigen::MatrixXd c;  // U^T Y^T, r x d
@@ -515,26 +572,39 @@ struct AlphaSearchFactor::Impl {
     n = features.rows();
     m = features.cols();
     blocked = features.size() >= kBlockedFitValues;
+    small = !blocked && n <= PivotedQr::kMaxCols;
     Eigen::MatrixXd qty;  // Q^T Y^T, at least k rows
-    if (blocked) {
-      stream_blocked_r(features, targets, 0.0, 0, r_stream, c_stream);
-      qr = ColPivQR(n, n);
-      qr.setThreshold(rank_threshold(m, n));
-      qr.compute(r_stream);
-      qty = c_stream;
-    } else {
-      qr = ColPivQR(m, n);
-      factor_design(qr, features.transpose());
-      qty = targets.transpose();
-    }
-    qty.applyOnTheLeft(qr.householderQ().adjoint());
     // k = min(M, n) rows of R. With M < n streamed, the rows of R_s below M
     // are rounding residue (the design has rank <= M) and are dropped, as the
     // M x n QR has none.
     const Eigen::Index k = std::min(m, n);
-    Eigen::MatrixXd r_factor = qr.matrixQR().topRows(k);
-    for (Eigen::Index j = 0; j < k; ++j) r_factor.col(j).tail(k - j - 1).setZero();
-    const Eigen::MatrixXd rpt = r_factor * qr.colsPermutation().transpose();  // k x n
+    Eigen::MatrixXd rpt(k, n);  // R P^T
+    if (small) {
+      small_qr.compute(features.transpose(), rank_threshold(m, n));
+      qty = targets.transpose();
+      small_qr.apply_qt(qty, k);
+      const Eigen::MatrixXd& packed = small_qr.packed();
+      for (Eigen::Index j = 0; j < n; ++j) {
+        auto column = rpt.col(small_qr.permutation(j));
+        for (Eigen::Index i = 0; i < k; ++i) column(i) = i <= j ? packed(i, j) : 0.0;
+      }
+    } else {
+      if (blocked) {
+        stream_blocked_r(features, targets, 0.0, 0, r_stream, c_stream);
+        qr = ColPivQR(n, n);
+        qr.setThreshold(rank_threshold(m, n));
+        qr.compute(r_stream);
+        qty = c_stream;
+      } else {
+        qr = ColPivQR(m, n);
+        factor_design(qr, features.transpose());
+        qty = targets.transpose();
+      }
+      qty.applyOnTheLeft(qr.householderQ().adjoint());
+      Eigen::MatrixXd r_factor = qr.matrixQR().topRows(k);
+      for (Eigen::Index j = 0; j < k; ++j) r_factor.col(j).tail(k - j - 1).setZero();
+      rpt = r_factor * qr.colsPermutation().transpose();
+    }
     Eigen::MatrixXd u_r;
     if (k == n && n < 16) {
       // Storage on the stack, up to 15 x 15: no allocation inside the SVD.
@@ -697,6 +767,9 @@ AlphaSearchResult AlphaSearchFactor::search(const Eigen::MatrixXd& test_features
       ColPivQR qr_r(n, n);
       finish_blocked_fit(qr_r, f.r_stream, f.c_stream, train_features, train_targets, 0.0,
                          best.fit);
+    } else if (f.small) {
+      FitStorage ws;
+      finish_fit_from_qr(ws, f.small_qr, train_features, train_targets, best.fit);
     } else {
       FitStorage ws;
       finish_fit_from_qr(ws, qr, train_features, train_targets, best.fit);

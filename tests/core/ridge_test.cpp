@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "ngrc/core/error.hpp"
+#include "ngrc/core/pivoted_qr.hpp"
 #include "ngrc/core/plants/henon.hpp"
 #include "ngrc/core/random.hpp"
 #include "ngrc/core/training_data.hpp"
@@ -795,19 +796,25 @@ TEST(RidgeWorkspace, ErrorsAreFitRidgesAndLeaveTheWorkspaceUsable) {
   EXPECT_EIGEN_NEAR(fit.weights, henon_weights(), 1e-13);
 }
 
-// fit_ridge solves by the steps of Eigen's ColPivHouseholderQR::solve on
-// reused storage: its weights are that solve's, bit for bit, on the stacked
-// design [O^T; sqrt(alpha) I] and targets [Y^T; 0] with fit_ridge's rank
-// threshold max(rows, n) eps.
-TEST(RidgeWorkspace, WeightsAreEigensPivotedQrSolveBitForBit) {
+// Designs of more than PivotedQr::kMaxCols features: fit_ridge solves by the
+// steps of Eigen's ColPivHouseholderQR::solve on reused storage, so its
+// weights are that solve's, bit for bit, on the stacked design
+// [O^T; sqrt(alpha) I] and targets [Y^T; 0] with fit_ridge's rank threshold
+// max(rows, n) eps. Smaller designs are factored by PivotedQr, whose
+// rounding differs: there the weights agree with Eigen's solve to rounding
+// (these designs have kappa_2 < 1e3, so 1e-12 relative is a wide margin),
+// and the rank, the condition number kappa_1 and the training RMSE agree
+// too.
+TEST(RidgeWorkspace, WeightsAreEigensPivotedQrSolve) {
   const auto henon = henon_data(10, 0, 11);
   struct Case {
     Eigen::MatrixXd features;
     Eigen::MatrixXd targets;
   };
-  const std::vector<Case> cases{{henon.train.features, henon.train.targets},
-                                {gaussian(5, 12, 1), gaussian(2, 12, 2)},
-                                {gaussian(9, 200, 3), gaussian(3, 200, 4)}};
+  const std::vector<Case> cases{
+      {henon.train.features, henon.train.targets}, {gaussian(5, 12, 1), gaussian(2, 12, 2)},
+      {gaussian(9, 200, 3), gaussian(3, 200, 4)},  {gaussian(16, 40, 5), gaussian(1, 40, 6)},
+      {gaussian(17, 40, 7), gaussian(2, 40, 8)},   {gaussian(30, 90, 9), gaussian(1, 90, 10)}};
   ngrc::RidgeWorkspace workspace;
   ngrc::RidgeFit fit;
   for (const Case& c : cases) {
@@ -828,8 +835,22 @@ TEST(RidgeWorkspace, WeightsAreEigensPivotedQrSolveBitForBit) {
       const Eigen::MatrixXd want = qr.solve(rhs).transpose();
       workspace.fit(c.features, c.targets, alpha, fit);
       ASSERT_TRUE(fit.ok());
-      EXPECT_EQ(fit.weights, want) << n << " x " << m << ", alpha " << alpha;
-      EXPECT_EQ(ngrc::fit_ridge(c.features, c.targets, alpha).weights, want);
+      const auto label = ::testing::Message() << n << " x " << m << ", alpha " << alpha;
+      if (n > ngrc::PivotedQr::kMaxCols) {
+        EXPECT_EQ(fit.weights, want) << label;
+        EXPECT_EQ(ngrc::fit_ridge(c.features, c.targets, alpha).weights, want) << label;
+      } else {
+        EXPECT_LE((fit.weights - want).cwiseAbs().maxCoeff(), 1e-12 * want.cwiseAbs().maxCoeff())
+            << label;
+        const Eigen::MatrixXd r = qr.matrixR().topLeftCorner(n, n).triangularView<Eigen::Upper>();
+        const Eigen::MatrixXd r_inv = r.inverse();
+        const double kappa =
+            r.cwiseAbs().colwise().sum().maxCoeff() * r_inv.cwiseAbs().colwise().sum().maxCoeff();
+        EXPECT_NEAR(fit.condition_number, kappa, 1e-10 * kappa) << label;
+        EXPECT_NEAR(fit.train_rmse, ngrc::prediction_rmse(want, c.features, c.targets),
+                    1e-12 * (1.0 + fit.train_rmse))
+            << label;
+      }
     }
   }
 }

@@ -457,19 +457,24 @@ TEST(TrainingSegments, GeneratedDataAreTheUnionOfTheSegments) {
 // before segments existed. These values pin that stream: they are regression
 // values, not derived ones, recorded from this code with Rng::normal the
 // ziggurat (random.hpp; the polar method's values, recorded from commit
-// cb00cdc, were restarts 10368 / 139). They must stay bit-identical until the
-// generator changes again.
+// cb00cdc, were restarts 10368 / 139). The restarts pin the stream alone; the
+// weights and test RMSE pin it together with the fit's rounding, and were
+// recorded again when designs of up to 16 features moved to PivotedQr
+// (pivoted_qr.hpp; the weights moved by at most 1.6e-12 relative, the
+// rounding of these designs). They must stay bit-identical until the
+// generator or the fit's factorisation changes again.
 TEST(TrainingSegments, DiscardReproducesThePapersStream) {
   // M_train = 100, M_test = 20, seed 7: the paper's features, then two taps
   // with process noise and the divergence test.
-  const std::vector<double> paper{
-      0x1.0000000000001p+0,  0x1.fffffffffffffp-1,   0x1.0f01c7d6c41cfp-51, 0x1.0000000000002p+0,
-      -0x1.6666666666667p+0, -0x1.2921d59728396p-51, 0x1.4018690f793bdp-49};
+  const std::vector<double> paper{0x1.fffffffffffffp-1,  0x1p+0,
+                                  0x1.7e87b3724ed6dp-53, 0x1.ffffffffffffcp-1,
+                                  -0x1.6666666666667p+0, 0x1.b72773bf2c3b1p-52,
+                                  0x1.b7920b1121b98p-49};
   const std::vector<double> noisy{
-      0x1.0023d2477ca48p+0, 0x1.000ad400b23dep+0,   -0x1.62ee47fa3eccfp-11, 0x1.f8556a6ebae6bp-1,
-      0x1.493df11022751p-8, 0x1.cac7926de1925p-10,  -0x1.666d49a17386fp+0,  -0x1.7026db69417dfp-4,
-      0x1.b616d70c41f7fp-6, -0x1.cf6b40ed6ecd9p-12, -0x1.0922917d58d25p+7,  0x1.3e6efc733039dp+6,
-      0x1.285c772319cbep-3, -0x1.7e7b7ea90b77ep+3,  -0x1.66d34542c3d5ap-5,  0x1.72b9a0ae2fce4p-8};
+      0x1.0023d2477ca53p+0, 0x1.000ad400b2396p+0,   -0x1.62ee47fa17964p-11, 0x1.f8556a6ebb079p-1,
+      0x1.493df1101cf89p-8, 0x1.cac7926dd6669p-10,  -0x1.666d49a17386dp+0,  -0x1.7026db692fd92p-4,
+      0x1.b616d70c2cc4ap-6, -0x1.cf6b40ed74bcdp-12, -0x1.0922917d5a951p+7,  0x1.3e6efc73325b8p+6,
+      0x1.285c772314ed3p-3, -0x1.7e7b7ea90e0bdp+3,  -0x1.66d34542bdd3ap-5,  0x1.72b9a0ae2c7bep-8};
   for (int variant = 0; variant < 2; ++variant) {
     SCOPED_TRACE("variant " + std::to_string(variant));
     ngrc::TrainOptions o;
@@ -494,7 +499,7 @@ TEST(TrainingSegments, DiscardReproducesThePapersStream) {
       const double w = r.fit.weights(0, static_cast<Eigen::Index>(j));
       EXPECT_EQ(w, expected[j]) << "weight " << j << ": " << std::hexfloat << w;
     }
-    EXPECT_EQ(*r.test_rmse, variant == 0 ? 0x1.daa2fefaae1d8p-53 : 0x1.4317b1cdeabp-10)
+    EXPECT_EQ(*r.test_rmse, variant == 0 ? 0x1.8b8f319d141f8p-53 : 0x1.4317b1cdeb33ap-10)
         << std::hexfloat << *r.test_rmse;
   }
 }

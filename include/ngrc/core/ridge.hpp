@@ -9,9 +9,11 @@
 //     min_W || [O^T; sqrt(alpha) I] W^T - [Y^T; 0] ||_F,
 //
 // which is solved by a column-pivoting Householder QR of the (stacked)
-// design matrix. Its numerical rank and the 1-norm condition number of its R
-// factor are reported; for alpha = 0 a rank-deficient design is the status
-// rank_deficient and no weights are returned.
+// design matrix: PivotedQr (pivoted_qr.hpp) for up to PivotedQr::kMaxCols
+// features, Eigen's ColPivHouseholderQR for more. Its numerical rank and the
+// 1-norm condition number of its R factor are reported; for alpha = 0 a
+// rank-deficient design is the status rank_deficient and no weights are
+// returned.
 //
 // Large designs (fit_ridge_blocked): the rows of the stacked design are
 // streamed in blocks through a blocked (unpivoted) Householder QR, each block
