@@ -30,6 +30,7 @@
 #include "ngrc/core/region.hpp"
 #include "ngrc/core/ridge.hpp"
 #include "ngrc/core/simulate.hpp"
+#include "ngrc/core/small_svd.hpp"
 #include "ngrc/core/train.hpp"
 #include "ngrc/core/training_data.hpp"
 #include "ngrc/core/trajectory.hpp"

@@ -10,6 +10,7 @@
 
 #include "ngrc/core/error.hpp"
 #include "ngrc/core/pivoted_qr.hpp"
+#include "ngrc/core/small_svd.hpp"
 
 namespace ngrc {
 
@@ -529,8 +530,10 @@ const std::vector<double>& alpha_grid(double lo, double step, int n) {
 
 // The training side of select_alpha (ridge.hpp): the rank-revealing QR of
 // fit_ridge at alpha = 0, O_train^T P = Q R (its rank, kappa_1 and weights,
-// bit for bit), then the SVD of the small factor, R P^T = U_r S V^T, so
-// O_train^T = (Q U_r) S V^T; kept are Q R, S, V and c = U_r^T Q^T Y^T.
+// bit for bit), then the SVD of the small factor, R P^T = U_r S V^T (square
+// factors of up to 16 columns by SmallSvd's one-sided Jacobi, others, or one
+// that does not converge, by Eigen's BDCSVD), so O_train^T = (Q U_r) S V^T;
+// kept are Q R, S, V and c = U_r^T Q^T Y^T.
 struct AlphaSearchFactor::Impl {
   const Eigen::MatrixXd& train_features;
   const Eigen::MatrixXd& train_targets;
@@ -605,22 +608,23 @@ struct AlphaSearchFactor::Impl {
       for (Eigen::Index j = 0; j < k; ++j) r_factor.col(j).tail(k - j - 1).setZero();
       rpt = r_factor * qr.colsPermutation().transpose();
     }
-    Eigen::MatrixXd u_r;
-    if (k == n && n < 16) {
-      // Storage on the stack, up to 15 x 15: no allocation inside the SVD.
-      using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 15, 15>;
-      const Eigen::JacobiSVD<Small, Eigen::NoQRPreconditioner> svd(
-          Small(rpt), Eigen::ComputeFullU | Eigen::ComputeFullV);
-      s = svd.singularValues();
-      u_r = svd.matrixU();
-      v = svd.matrixV();
-    } else {
+    bool factored = false;
+    if (k == n && n <= SmallSvd::kMaxCols) {
+      SmallSvd svd;
+      svd.compute(rpt);
+      if (svd.converged()) {
+        s = svd.singular_values();
+        v = svd.v();
+        svd.apply_ut(qty.topRows(k), c);
+        factored = true;
+      }
+    }
+    if (!factored) {
       const Eigen::BDCSVD<Eigen::MatrixXd> svd(rpt, Eigen::ComputeThinU | Eigen::ComputeThinV);
       s = svd.singularValues();
-      u_r = svd.matrixU();
       v = svd.matrixV();
+      c = svd.matrixU().transpose() * qty.topRows(k);
     }
-    c = u_r.transpose() * qty.topRows(k);
     const Eigen::Index r = s.size();
     tiny = r > 0
                ? s(0) * static_cast<double>(std::max(n, m)) * std::numeric_limits<double>::epsilon()
