@@ -99,31 +99,15 @@ void SmallSvd::compute(const Eigen::MatrixXd& a) {
     for (; k > 0 && norm[at(order[at(k - 1)])] < norm[at(j)]; --k) order[at(k)] = order[at(k - 1)];
     order[at(k)] = j;
   }
+  // Column j of the result is column order[j] before sorting.
   s_.resize(n);
-  Eigen::MatrixXd& sorted_v = v_;
-  // Permute the columns of G and V in place by cycles of `order`.
-  std::array<bool, kMaxCols> placed{};
-  for (Eigen::Index j = 0; j < n; ++j) s_(j) = norm[at(order[at(j)])];
-  for (Eigen::Index start = 0; start < n; ++start) {
-    if (placed[at(start)]) continue;
-    // Column j of the result is column order[j] of the input.
-    Eigen::Index j = start;
-    using Column = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxCols, 1>;  // on the stack
-    const Column first_g = g.col(start);
-    const Column first_v = sorted_v.col(start);
-    while (true) {
-      placed[at(j)] = true;
-      const Eigen::Index from = order[at(j)];
-      if (from == start) {
-        g.col(j) = first_g;
-        sorted_v.col(j) = first_v;
-        break;
-      }
-      g.col(j) = g.col(from);
-      sorted_v.col(j) = sorted_v.col(from);
-      j = from;
-    }
+  scratch_ = g;
+  for (Eigen::Index j = 0; j < n; ++j) {
+    s_(j) = norm[at(order[at(j)])];
+    g.col(j) = scratch_.col(order[at(j)]);
   }
+  scratch_ = v_;
+  for (Eigen::Index j = 0; j < n; ++j) v_.col(j) = scratch_.col(order[at(j)]);
 }
 
 void SmallSvd::apply_ut(const Eigen::MatrixXd& b, Eigen::MatrixXd& out) const {

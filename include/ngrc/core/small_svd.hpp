@@ -51,6 +51,7 @@ class SmallSvd {
   Eigen::MatrixXd g_;  // A V, sorted as s_
   Eigen::MatrixXd v_;
   Eigen::VectorXd s_;
+  Eigen::MatrixXd scratch_;  // G or V before sorting
   int sweeps_ = 0;
   bool converged_ = false;
 };
