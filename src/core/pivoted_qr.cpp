@@ -8,28 +8,13 @@
 #include <stdexcept>
 #include <utility>
 
+#include "fixed_order.hpp"
+
 namespace ngrc {
 
 namespace {
 
-// sum_i x_i y_i for i < len: four interleaved partial sums, the remainder
-// added to the first, combined as (s0 + s1) + (s2 + s3). One order for every
-// instantiation.
-inline double dot(const double* x, const double* y, Eigen::Index len) {
-  double s0 = 0.0;
-  double s1 = 0.0;
-  double s2 = 0.0;
-  double s3 = 0.0;
-  Eigen::Index i = 0;
-  for (; i + 4 <= len; i += 4) {
-    s0 += x[i] * y[i];
-    s1 += x[i + 1] * y[i + 1];
-    s2 += x[i + 2] * y[i + 2];
-    s3 += x[i + 3] * y[i + 3];
-  }
-  for (; i < len; ++i) s0 += x[i] * y[i];
-  return (s0 + s1) + (s2 + s3);
-}
+using fixed_order::dot;
 
 inline double norm(const double* x, Eigen::Index len) {
   return std::sqrt(dot(x, x, len));

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <limits>
 
+#include "fixed_order.hpp"
 #include "ngrc/core/error.hpp"
 #include "ngrc/core/pivoted_qr.hpp"
 #include "ngrc/core/small_svd.hpp"
@@ -109,27 +110,88 @@ std::vector<FeatureRelation> collinear_features(const Eigen::MatrixXd& features,
   return relations_of_scaled_design(design, scale, gap);
 }
 
+namespace {
+
+// Up to PivotedQr::kMaxCols features the residual and its sums run in one
+// fixed order (fixed_order.hpp), the same bits on every instruction set;
+// larger designs use Eigen's vectorised product and reductions.
+bool fixed_order_design(Eigen::Index features) {
+  return features <= PivotedQr::kMaxCols;
+}
+
+// residual = W O - Y (d_out x M, reused when it has the shape). In fixed
+// order each prediction sums over the features in turn; otherwise W O is
+// evaluated on its own, as in the expression W O - Y.
+void residual_into(Eigen::MatrixXd& residual, const Eigen::MatrixXd& weights,
+                   const Eigen::MatrixXd& features, const Eigen::MatrixXd& targets) {
+  residual.resize(targets.rows(), targets.cols());
+  const Eigen::Index n = features.rows();
+  if (!fixed_order_design(n)) {
+    residual.noalias() = weights * features;
+    residual -= targets;
+    return;
+  }
+  for (Eigen::Index t = 0; t < targets.cols(); ++t) {
+    const double* o = features.col(t).data();
+    for (Eigen::Index q = 0; q < targets.rows(); ++q) {
+      double acc = 0.0;
+      for (Eigen::Index i = 0; i < n; ++i) acc += weights(q, i) * o[i];
+      residual(q, t) = acc - targets(q, t);
+    }
+  }
+}
+
+// The sum of the squares of every entry of `m`, for a design of `features`
+// features.
+double residual_squared_sum(const Eigen::MatrixXd& m, Eigen::Index features) {
+  return fixed_order_design(features) ? fixed_order::squared_norm(m.data(), m.size())
+                                      : m.squaredNorm();
+}
+
+}  // namespace
+
 void prediction_nrmse(const Eigen::MatrixXd& weights, const Eigen::MatrixXd& features,
                       const Eigen::MatrixXd& targets, NrmseStorage& storage, PredictionNrmse& out) {
   out.per_output.clear();
   out.pooled = 0.0;
+  out.rmse = 0.0;
   if (targets.size() == 0) return;
-  // W O is evaluated on its own, as in the expression W O - Y.
+  const Eigen::Index n = features.rows();
   Eigen::MatrixXd& residual = storage.residual;
-  residual.resize(targets.rows(), targets.cols());
-  residual.noalias() = weights * features;
-  residual -= targets;
-  storage.mean = targets.rowwise().mean();
+  residual_into(residual, weights, features, targets);
+  const Eigen::Index d = targets.rows();
+  const Eigen::Index m = targets.cols();
+  const bool fixed = fixed_order_design(n);
+  if (fixed) {
+    // mean_q = (sum_t y_qt) / M, t in turn.
+    storage.mean.resize(d);
+    for (Eigen::Index q = 0; q < d; ++q) {
+      double sum = 0.0;
+      for (Eigen::Index t = 0; t < m; ++t) sum += targets(q, t);
+      storage.mean(q) = sum / static_cast<double>(m);
+    }
+  } else {
+    storage.mean = targets.rowwise().mean();
+  }
   storage.spread = targets.colwise() - storage.mean;
   const Eigen::MatrixXd& spread = storage.spread;
   const auto ratio = [](double err2, double var2) {
     if (var2 > 0.0) return std::sqrt(err2 / var2);
     return err2 == 0.0 ? 0.0 : std::numeric_limits<double>::infinity();
   };
-  for (Eigen::Index q = 0; q < targets.rows(); ++q) {
-    out.per_output.push_back(ratio(residual.row(q).squaredNorm(), spread.row(q).squaredNorm()));
+  // Sum over the samples of row q of `a`, squared: t in turn when fixed.
+  const auto row_squares = [&](const Eigen::MatrixXd& a, Eigen::Index q) {
+    if (!fixed) return a.row(q).squaredNorm();
+    double sum = 0.0;
+    for (Eigen::Index t = 0; t < m; ++t) sum += a(q, t) * a(q, t);
+    return sum;
+  };
+  for (Eigen::Index q = 0; q < d; ++q) {
+    out.per_output.push_back(ratio(row_squares(residual, q), row_squares(spread, q)));
   }
-  out.pooled = ratio(residual.squaredNorm(), spread.squaredNorm());
+  const double err2 = residual_squared_sum(residual, n);
+  out.pooled = ratio(err2, residual_squared_sum(spread, n));
+  out.rmse = std::sqrt(err2 / static_cast<double>(targets.size()));
 }
 
 PredictionNrmse prediction_nrmse(const Eigen::MatrixXd& weights, const Eigen::MatrixXd& features,
@@ -188,15 +250,13 @@ double condition_1(const R& factor, Eigen::Index n, Eigen::MatrixXd& r_full,
 }
 
 // sqrt( sum (W O - Y)^2 / (d_out M) ), the residual W O - Y in `residual`
-// (reused when already d_out x M). W O is evaluated on its own, as in the
-// expression W O - Y, so the value is prediction_rmse's bit for bit.
+// (reused when already d_out x M); prediction_rmse is this.
 double rmse_into(Eigen::MatrixXd& residual, const Eigen::MatrixXd& weights,
                  const Eigen::MatrixXd& features, const Eigen::MatrixXd& targets) {
   if (targets.size() == 0) return 0.0;
-  residual.resize(targets.rows(), targets.cols());
-  residual.noalias() = weights * features;
-  residual -= targets;
-  return std::sqrt(residual.squaredNorm() / static_cast<double>(targets.size()));
+  residual_into(residual, weights, features, targets);
+  return std::sqrt(residual_squared_sum(residual, features.rows()) /
+                   static_cast<double>(targets.size()));
 }
 
 using ColPivQR = Eigen::ColPivHouseholderQR<Eigen::MatrixXd>;
@@ -609,13 +669,27 @@ struct AlphaSearchFactor::Impl {
       rpt = r_factor * qr.colsPermutation().transpose();
     }
     bool factored = false;
-    if (k == n && n <= SmallSvd::kMaxCols) {
+    if (n <= SmallSvd::kMaxCols) {
+      // R P^T (k x n, k = min(M, n)) with n - k rows of zeros below it is
+      // square, with the same V and the singular values and U of R P^T,
+      // then n - k (near) zeros: those are dropped, as the thin SVD of the
+      // k x n matrix has none. The zero rows of G stay exactly zero under
+      // the rotations, so U^T Y^T reads only the k rows of Q^T Y^T.
       SmallSvd svd;
-      svd.compute(rpt);
+      if (k == n) {
+        svd.compute(rpt);
+      } else {
+        Eigen::MatrixXd square = Eigen::MatrixXd::Zero(n, n);
+        square.topRows(k) = rpt;
+        svd.compute(square);
+      }
       if (svd.converged()) {
-        s = svd.singular_values();
-        v = svd.v();
-        svd.apply_ut(qty.topRows(k), c);
+        s = svd.singular_values().head(k);
+        v = svd.v().leftCols(k);
+        Eigen::MatrixXd qty_square = Eigen::MatrixXd::Zero(n, qty.cols());
+        qty_square.topRows(k) = qty.topRows(k);
+        svd.apply_ut(qty_square, c);
+        c.conservativeResize(k, Eigen::NoChange);
         factored = true;
       }
     }
@@ -668,42 +742,67 @@ AlphaSearchResult AlphaSearchFactor::search(const Eigen::MatrixXd& test_features
   const double tiny = f.tiny;
   const bool full_rank = f.full_rank;
   const Eigen::Index r = s.size();
-  const Eigen::MatrixXd b = test_features.transpose() * v;  // M_te x r
   const double count = static_cast<double>(test_targets.size());
-  auto filter_at = [&](double alpha, Eigen::VectorXd& filter) {
+  // Up to PivotedQr::kMaxCols features every sum below runs in one fixed
+  // order (fixed_order.hpp, PivotedQr), so the search gives the same alpha
+  // and weights on every instruction set; larger ones use Eigen's kernels.
+  const bool fixed = fixed_order_design(n);
+  auto filter_at = [&](double alpha, const Eigen::VectorXd& sv, Eigen::VectorXd& filter) {
     for (Eigen::Index i = 0; i < r; ++i) {
-      const double denom = s(i) * s(i) + alpha;
-      filter(i) = (denom > 0.0 && s(i) > (alpha == 0.0 ? tiny : 0.0)) ? s(i) / denom : 0.0;
+      const double denom = sv(i) * sv(i) + alpha;
+      filter(i) = (denom > 0.0 && sv(i) > (alpha == 0.0 ? tiny : 0.0)) ? sv(i) / denom : 0.0;
     }
   };
 
-  // The test residual b diag(filter) c - Y_test^T, stacked over outputs q, is
-  // bc filter - y with bc = [b diag(c(:,0)); b diag(c(:,1)); ...]. With the
-  // Householder QR bc = Q_b R_b (once) and z = Q_b^T y,
-  //     |bc filter - y|^2 = |R_b filter - z_head|^2 + |z_tail|^2,
+  // The test residual b diag(filter) c - Y_test^T with b = O_test^T V
+  // (M_te x r), stacked over outputs q, is bc filter - y with
+  // bc = [b diag(c(:,0)); b diag(c(:,1)); ...]. With a QR of bc (once),
+  // bc P = Q_b R_b, and z = Q_b^T y,
+  //     |bc filter - y|^2 = |R_b P^T filter - z_head|^2 + |z_tail|^2,
   // so a candidate costs one triangular r x r product, without allocation.
-  const Eigen::Index m_te = b.rows();
+  // P^T filter is the filter of the permuted singular values s_b = P^T s.
+  const Eigen::Index m_te = test_features.cols();
   const Eigen::Index d_out = c.cols();
   Eigen::MatrixXd bc(m_te * d_out, r);
-  Eigen::VectorXd z(m_te * d_out);
+  Eigen::MatrixXd z(m_te * d_out, 1);
   for (Eigen::Index q = 0; q < d_out; ++q) {
-    bc.middleRows(q * m_te, m_te) = b * c.col(q).asDiagonal();
-    z.segment(q * m_te, m_te) = test_targets.row(q).transpose();
+    z.col(0).segment(q * m_te, m_te) = test_targets.row(q).transpose();
   }
-  const Eigen::HouseholderQR<Eigen::MatrixXd> qr_b(bc);
-  z.applyOnTheLeft(qr_b.householderQ().adjoint());
   const Eigen::Index k_b = std::min(bc.rows(), r);
-  const Eigen::MatrixXd& r_b = qr_b.matrixQR();
-  const double floor_sq = z.tail(bc.rows() - k_b).squaredNorm();
+  Eigen::MatrixXd r_b;  // its first k_b rows: R_b on and above the diagonal
+  Eigen::VectorXd s_b(r);
+  if (fixed) {
+    for (Eigen::Index j = 0; j < r; ++j) {
+      for (Eigen::Index t = 0; t < m_te; ++t) {
+        const double bt = fixed_order::dot(test_features.col(t).data(), v.col(j).data(), n);
+        for (Eigen::Index q = 0; q < d_out; ++q) bc(q * m_te + t, j) = bt * c(j, q);
+      }
+    }
+    PivotedQr qr_b;
+    qr_b.compute(bc, 0.0);  // its rank is not used
+    qr_b.apply_qt(z, k_b);
+    r_b = qr_b.packed();
+    for (Eigen::Index j = 0; j < r; ++j) s_b(j) = s(qr_b.permutation(j));
+  } else {
+    const Eigen::MatrixXd b = test_features.transpose() * v;
+    for (Eigen::Index q = 0; q < d_out; ++q) {
+      bc.middleRows(q * m_te, m_te) = b * c.col(q).asDiagonal();
+    }
+    const Eigen::HouseholderQR<Eigen::MatrixXd> qr_b(bc);
+    z.applyOnTheLeft(qr_b.householderQ().adjoint());
+    r_b = qr_b.matrixQR();
+    s_b = s;
+  }
+  const double floor_sq = fixed_order::squared_norm(z.data() + k_b, bc.rows() - k_b);
   // No filter gets below the part of y outside the span of bc; every computed
   // RMSE is >= floor_rmse (fl(e + f) >= f for e >= 0).
   const double floor_rmse = std::sqrt(floor_sq / count);
   Eigen::VectorXd filter(r);
   auto rmse_at = [&](double alpha) {
-    filter_at(alpha, filter);
+    filter_at(alpha, s_b, filter);
     double e = 0.0;
     for (Eigen::Index i = 0; i < k_b; ++i) {
-      double acc = -z(i);
+      double acc = -z(i, 0);
       for (Eigen::Index j = i; j < r; ++j) acc += r_b(i, j) * filter(j);
       e += acc * acc;
     }
@@ -802,8 +901,20 @@ AlphaSearchResult AlphaSearchFactor::search(const Eigen::MatrixXd& test_features
       if (m >= n)
         fit.relations = collinear_features(train_features, static_cast<int>(n) - fit.rank);
     } else {
-      filter_at(best_alpha, filter);
-      fit.weights = (v * (filter.asDiagonal() * c)).transpose();
+      filter_at(best_alpha, s, filter);
+      if (fixed) {
+        // W(q, i) = sum_j v(i, j) (filter(j) c(j, q)), j in turn.
+        fit.weights.resize(d_out, n);
+        for (Eigen::Index q = 0; q < d_out; ++q) {
+          for (Eigen::Index i = 0; i < n; ++i) {
+            double acc = 0.0;
+            for (Eigen::Index j = 0; j < r; ++j) acc += v(i, j) * (filter(j) * c(j, q));
+            fit.weights(q, i) = acc;
+          }
+        }
+      } else {
+        fit.weights = (v * (filter.asDiagonal() * c)).transpose();
+      }
       fit.condition_number = sigma_max / sigma_min;
       fit.status = FitStatus::ok;
       fit.train_rmse = prediction_rmse(fit.weights, train_features, train_targets);

@@ -8,6 +8,8 @@
 #include <stdexcept>
 #include <utility>
 
+#include "fixed_order.hpp"
+
 namespace ngrc {
 
 namespace {
@@ -82,7 +84,8 @@ void SmallSvd::compute(const Eigen::MatrixXd& a) {
   // working precision, and the sweeps would not end). Its singular value is
   // then within n eps |A|_F of zero, the absolute accuracy of the rest.
   const double negligible = [&] {
-    const double level = static_cast<double>(n) * kEps * a.norm();
+    const double level =
+        static_cast<double>(n) * kEps * std::sqrt(fixed_order::squared_norm(g.data(), n * n));
     return level * level;
   }();
   const auto [sweeps, converged] = jacobi_sweeps(g.data(), v_.data(), n, negligible);
@@ -90,7 +93,9 @@ void SmallSvd::compute(const Eigen::MatrixXd& a) {
   converged_ = converged;
   // s_j = |g_j|, sorted decreasingly (ties in column order), G and V with it.
   std::array<double, kMaxCols> norm{};
-  for (Eigen::Index j = 0; j < n; ++j) norm[at(j)] = g.col(j).norm();
+  for (Eigen::Index j = 0; j < n; ++j) {
+    norm[at(j)] = std::sqrt(fixed_order::squared_norm(g.data() + j * n, n));
+  }
   std::array<Eigen::Index, kMaxCols> order{};
   // Insertion sort: stable, and no temporary buffer (std::stable_sort
   // allocates one).
@@ -119,7 +124,8 @@ void SmallSvd::apply_ut(const Eigen::MatrixXd& b, Eigen::MatrixXd& out) const {
   out.resize(n, b.cols());
   for (Eigen::Index q = 0; q < b.cols(); ++q) {
     for (Eigen::Index j = 0; j < n; ++j) {
-      out(j, q) = s_(j) > 0.0 ? g_.col(j).dot(b.col(q)) / s_(j) : 0.0;
+      out(j, q) =
+          s_(j) > 0.0 ? fixed_order::dot(g_.data() + j * n, b.col(q).data(), n) / s_(j) : 0.0;
     }
   }
 }

@@ -183,10 +183,8 @@ bool fit_and_score(const FitSettings& settings, ScoreStorage storage, TrainResul
   if (test.size() > 0) {
     prediction_nrmse(result.fit.weights, test.features, test.targets, storage.test_storage,
                      result.test_nrmse.emplace(std::move(storage.test_nrmse)));
-    // prediction_rmse on the held-out samples, from the residual W O - Y
-    // that prediction_nrmse left in the storage (the same value, bit for bit).
-    result.test_rmse = std::sqrt(storage.test_storage.residual.squaredNorm() /
-                                 static_cast<double>(test.targets.size()));
+    // prediction_rmse on the held-out samples (the same value, bit for bit).
+    result.test_rmse = result.test_nrmse->rmse;
   }
   prediction_nrmse(result.fit.weights, train.features, train.targets, storage.train_storage,
                    result.train_nrmse.emplace(std::move(storage.train_nrmse)));

@@ -870,11 +870,59 @@ TEST(PredictionNrmse, IsRmseOverTheStandardDeviationPerOutputAndPooled) {
   EXPECT_DOUBLE_EQ(e.per_output[0], 1.0);
   EXPECT_DOUBLE_EQ(e.per_output[1], 1.0);  // rmse sqrt(3) / std sqrt(3)
   EXPECT_DOUBLE_EQ(e.pooled, std::sqrt((4.0 + 12.0) / (4.0 + 12.0)));
+  EXPECT_DOUBLE_EQ(e.rmse, std::sqrt((4.0 + 12.0) / 8.0));
   // Zero spread: 0 when exact, inf otherwise.
   const Eigen::MatrixXd flat = Eigen::MatrixXd::Constant(1, 4, 2.0);
   EXPECT_EQ(ngrc::prediction_nrmse(w.topRows(1), o, flat).pooled, 0.0);
   EXPECT_TRUE(std::isinf(ngrc::prediction_nrmse(w.bottomRows(1), o, flat).pooled));
   EXPECT_TRUE(ngrc::prediction_nrmse(w, o, Eigen::MatrixXd(2, 0)).per_output.empty());
+}
+
+// Up to 16 features the residual and its sums run in a fixed order, above
+// through Eigen: on both sides of the bound the values agree with a long
+// double evaluation to rounding, and rmse is prediction_rmse bit for bit.
+TEST(PredictionNrmse, BothSumOrdersAgreeWithALongDoubleReference) {
+  ngrc::Rng rng(5);
+  for (const int n : {1, 7, 16, 17, 30}) {
+    SCOPED_TRACE("features " + std::to_string(n));
+    const int d = 3;
+    const int m = 41;
+    Eigen::MatrixXd w(d, n);
+    Eigen::MatrixXd o(n, m);
+    Eigen::MatrixXd y(d, m);
+    for (double& x : w.reshaped()) x = rng.normal(1.0);
+    for (double& x : o.reshaped()) x = rng.normal(1.0);
+    for (double& x : y.reshaped()) x = rng.normal(1.0) + 2.0;
+    long double err2 = 0.0L;
+    long double var2 = 0.0L;
+    std::vector<long double> err_q(d, 0.0L);
+    std::vector<long double> var_q(d, 0.0L);
+    for (int q = 0; q < d; ++q) {
+      long double mean = 0.0L;
+      for (int t = 0; t < m; ++t) mean += y(q, t);
+      mean /= m;
+      for (int t = 0; t < m; ++t) {
+        long double p = 0.0L;
+        for (int i = 0; i < n; ++i) p += static_cast<long double>(w(q, i)) * o(i, t);
+        const long double r = p - y(q, t);
+        const long double s = y(q, t) - mean;
+        err_q[q] += r * r;
+        var_q[q] += s * s;
+      }
+      err2 += err_q[q];
+      var2 += var_q[q];
+    }
+    const auto e = ngrc::prediction_nrmse(w, o, y);
+    const double tol = 1e-13;
+    EXPECT_NEAR(e.pooled, static_cast<double>(std::sqrt(err2 / var2)), tol * e.pooled);
+    EXPECT_NEAR(e.rmse, static_cast<double>(std::sqrt(err2 / (d * m))), tol * e.rmse);
+    ASSERT_EQ(e.per_output.size(), static_cast<std::size_t>(d));
+    for (int q = 0; q < d; ++q) {
+      const double want = static_cast<double>(std::sqrt(err_q[q] / var_q[q]));
+      EXPECT_NEAR(e.per_output[q], want, tol * want) << "output " << q;
+    }
+    EXPECT_EQ(e.rmse, ngrc::prediction_rmse(w, o, y));
+  }
 }
 
 TEST(PredictionNrmse, AnExactFitIsAtRoundingLevel) {

@@ -101,6 +101,8 @@ TEST(TrainModel, PaperDefaultsLearnHenonExactlyAndRecordTheRun) {
             (std::vector<std::string>{"u", "c", "x", "y", "x^2", "x*y", "y^2"}));
   ASSERT_TRUE(r.test_rmse.has_value());
   EXPECT_LT(*r.test_rmse, 1e-14);
+  EXPECT_EQ(*r.test_rmse,
+            ngrc::prediction_rmse(r.fit.weights, r.data.test.features, r.data.test.targets));
   const auto& info = r.model->info();
   EXPECT_EQ(info.plant.name, "henon");
   EXPECT_EQ(info.seed, 7U);

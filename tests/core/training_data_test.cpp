@@ -461,8 +461,12 @@ TEST(TrainingSegments, GeneratedDataAreTheUnionOfTheSegments) {
 // weights and test RMSE pin it together with the fit's rounding, and were
 // recorded again when designs of up to 16 features moved to PivotedQr
 // (pivoted_qr.hpp; the weights moved by at most 1.6e-12 relative, the
-// rounding of these designs). They must stay bit-identical until the
-// generator or the fit's factorisation changes again.
+// rounding of these designs). The test RMSE was recorded again when the
+// residual of designs of up to 16 features moved to one fixed order
+// (fixed_order.hpp): 1.72e-16 -> 1.68e-16 for the exact model (its residual
+// is rounding), 3.6e-13 relative for the noisy one (the residual, about
+// 1e-3, cancels W O of order 1). They must stay bit-identical until the
+// generator, the fit's factorisation or the residual's order changes again.
 TEST(TrainingSegments, DiscardReproducesThePapersStream) {
   // M_train = 100, M_test = 20, seed 7: the paper's features, then two taps
   // with process noise and the divergence test.
@@ -499,7 +503,7 @@ TEST(TrainingSegments, DiscardReproducesThePapersStream) {
       const double w = r.fit.weights(0, static_cast<Eigen::Index>(j));
       EXPECT_EQ(w, expected[j]) << "weight " << j << ": " << std::hexfloat << w;
     }
-    EXPECT_EQ(*r.test_rmse, variant == 0 ? 0x1.8b8f319d141f8p-53 : 0x1.4317b1cdeb33ap-10)
+    EXPECT_EQ(*r.test_rmse, variant == 0 ? 0x1.843e43d85e5b1p-53 : 0x1.4317b1cdeacfp-10)
         << std::hexfloat << *r.test_rmse;
   }
 }

@@ -185,4 +185,56 @@ RC_GTEST_PROP(AlphaSearchProperty, EqualsTheNaivePerCandidateRefit, ()) {
   }
 }
 
+// Fewer training samples than features (M < n, rank M): the search factors
+// R P^T (M x n) padded with zero rows to n x n and keeps the M leading
+// singular triplets. alpha = 0 cannot be chosen (the design is rank
+// deficient), and alpha stays >= 1e-6 sigma_max^2, so the stacked design of
+// every candidate has kappa_2 <= 1e3 + 1 and the fit of fit_ridge is
+// accurate to 64 eps 1e6 relative.
+RC_GTEST_PROP(AlphaSearchProperty, FewerSamplesThanFeaturesEqualsTheNaiveRefit, ()) {
+  const int n = *rc::gen::inRange(2, 13);
+  const int m = *rc::gen::inRange(1, n);
+  const int m_test = *rc::gen::inRange(1, 40);
+  const int d_out = *rc::gen::inRange(1, 4);
+  const double scale = std::pow(10.0, uniform(-2.0, 2.0));
+  Eigen::VectorXd sigma(m);
+  for (int i = 0; i < m; ++i) sigma(i) = scale * uniform(1.0, kKappaMax);
+  sigma(0) = scale * kKappaMax;
+  Problem p;
+  p.train_features =
+      random_orthogonal(n).leftCols(m) * sigma.asDiagonal() * random_orthogonal(m).transpose();
+  p.test_features = scale * random_uniform(n, m_test);
+  const Eigen::MatrixXd w = random_uniform(d_out, n) * 3.0;
+  const double noise = scale * std::pow(10.0, uniform(-6.0, 0.0));
+  p.train_targets = w * p.train_features + noise * random_uniform(d_out, m);
+  p.test_targets = w * p.test_features + noise * random_uniform(d_out, m_test);
+
+  const double s_max = scale * kKappaMax;
+  ngrc::AlphaSearchOptions o;
+  o.alpha_max = s_max * s_max * std::pow(10.0, uniform(-2.0, 0.0));
+  o.log10_alpha_min = std::ceil(std::log10(1e-6 * s_max * s_max));
+  o.points_per_decade = *rc::gen::inRange(1, 6);
+  o.refine_iterations = *rc::gen::inRange(0, 41);
+  o.include_zero = *rc::gen::arbitrary<bool>();
+  const ngrc::AlphaSearchResult fast =
+      ngrc::select_alpha(p.train_features, p.train_targets, p.test_features, p.test_targets, o);
+  const Naive naive = naive_search(p, o);
+  RC_ASSERT(fast.fit.ok());
+  RC_ASSERT(fast.alpha > 0.0);
+  RC_ASSERT(fast.fit.rank == n);
+
+  const ngrc::RidgeFit refit = ngrc::fit_ridge(p.train_features, p.train_targets, fast.alpha);
+  RC_ASSERT(refit.ok());
+  const double refit_rmse = ngrc::prediction_rmse(refit.weights, p.test_features, p.test_targets);
+  const double y_rms =
+      p.test_targets.norm() / std::sqrt(static_cast<double>(p.test_targets.size()));
+  const double rounding = 1e-10 * y_rms;
+  RC_ASSERT(std::abs(fast.test_rmse - refit_rmse) <= 1e-9 * refit_rmse + rounding);
+  RC_ASSERT(fast.test_rmse <= naive.grid_min * (1.0 + 1e-9) + rounding);
+  RC_ASSERT(std::abs(fast.test_rmse - naive.rmse) <= 1e-8 * naive.rmse + rounding);
+  const double eps = std::numeric_limits<double>::epsilon();
+  RC_ASSERT((fast.fit.weights - refit.weights).norm() <=
+            64.0 * eps * 1e6 * (refit.weights.norm() + p.train_targets.norm() / scale));
+}
+
 }  // namespace

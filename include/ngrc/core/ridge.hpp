@@ -164,10 +164,13 @@ class RidgeWorkspace {
 /// q, NRMSE_q = RMSE_q / std_q with std_q the (population) standard deviation
 /// of target q over the samples, and pooled = sqrt(sum (W O - Y)^2 / sum
 /// (Y - mean)^2) over all outputs. A target of zero spread gives 0 if it is
-/// predicted exactly, else inf.
+/// predicted exactly, else inf. rmse is prediction_rmse's value, bit for bit.
+/// Up to PivotedQr::kMaxCols features every sum runs in one fixed order, the
+/// same bits on every instruction set.
 struct PredictionNrmse {
   std::vector<double> per_output;
   double pooled = 0.0;
+  double rmse = 0.0;  ///< sqrt(sum (W O - Y)^2 / (d_out M))
 };
 [[nodiscard]] PredictionNrmse prediction_nrmse(const Eigen::MatrixXd& weights,
                                                const Eigen::MatrixXd& features,
@@ -260,7 +263,12 @@ class AlphaSearchFactor {
 /// the SVD of its small factor, R P^T = U_r S V^T, so that O_train^T =
 /// (Q U_r) S V^T and W(alpha)^T = V diag(s / (s^2 + alpha)) U^T Y^T. The test
 /// set is projected once (X_test^T V, then a QR of it scaled by U^T Y^T), so
-/// a candidate costs O(r^2). The candidates are alpha = 0 (when the design
+/// a candidate costs O(r^2). With fewer samples than features (M < n) the
+/// SVD is that of R P^T padded with zero rows, its M leading triplets kept.
+/// Up to PivotedQr::kMaxCols features the SVD is SmallSvd and every sum runs
+/// in one fixed order (the test set's QR is a PivotedQr), so alpha and the
+/// weights do not depend on the instruction set (NGRC_ARCH) either.
+/// The candidates are alpha = 0 (when the design
 /// has full rank), then a log grid 10^log10_alpha_min ... alpha_max with
 /// points_per_decade per decade (computed once per thread and grid). The best
 /// grid point is then refined by golden-section search in log10(alpha)

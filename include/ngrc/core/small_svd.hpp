@@ -19,7 +19,9 @@
 // One-sided Jacobi computes the singular values to high relative accuracy
 // for graded matrices such as a pivoted QR's R factor, and does in plain
 // loops what Eigen's two-sided JacobiSVD does with rotations on both sides
-// (about half its time on the alpha search's 7 x 7 factors).
+// (about half its time on the alpha search's 7 x 7 factors). Every sum runs
+// in one fixed order (fixed_order.hpp), so the result is the same bits on
+// every instruction set.
 #pragma once
 
 #include <Eigen/Core>
