@@ -14,6 +14,24 @@ option(NGRC_BUILD_BENCH "Build the Google Benchmark suite" ON)
 option(NGRC_BUILD_EXAMPLES "Build the examples" ON)
 option(NGRC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(NGRC_BUILD_FUZZERS "Build the libFuzzer harnesses in fuzz/ (clang only)" OFF)
+set(NGRC_ARCH "" CACHE STRING
+  "Instruction set, passed as -march=NGRC_ARCH (native, x86-64-v3, ...); empty: the compiler's default (SSE2 on x86-64)")
+
+# No a*b + c is contracted into a fused multiply-add (GCC's default in C++ on
+# a target with FMA, e.g. -march=haswell or aarch64). The ziggurat's tables
+# and every kernel that sums in a fixed order (src/core/fixed_order.hpp) then
+# give the same bits with or without NGRC_ARCH: `ngrc reproduce` writes the
+# same bytes. Eigen's vectorised kernels (designs of more than 16 features)
+# still follow the instruction set.
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  add_compile_options(-ffp-contract=off)
+endif()
+if(NGRC_ARCH)
+  if(NOT NGRC_ARCH MATCHES "^[A-Za-z0-9_.-]+$")
+    message(FATAL_ERROR "NGRC_ARCH='${NGRC_ARCH}' is not an instruction-set name for -march=")
+  endif()
+  add_compile_options(-march=${NGRC_ARCH})
+endif()
 
 if(NGRC_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)

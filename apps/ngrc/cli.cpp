@@ -86,8 +86,9 @@ int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err)
   CLI::App app{"ngrc: learn and control nonlinear maps with next-generation reservoir computing"};
   app.name("ngrc");
   app.require_subcommand(1);
-  app.set_version_flag("--version",
-                       std::string(ngrc::version()) + " (" + std::string(ngrc::git_hash()) + ")");
+  app.set_version_flag("--version", std::string(ngrc::version()) + " (" +
+                                        std::string(ngrc::git_hash()) + ", instruction set " +
+                                        std::string(ngrc::instruction_set()) + ")");
   app.footer(
       "Run 'ngrc SUBCOMMAND --help' for a subcommand's flags.\n"
       "Exit codes: 0 ok, 1 bad input (including a refused flag value) or failure, 2 bad command "

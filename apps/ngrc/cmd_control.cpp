@@ -131,6 +131,7 @@ int run_control(const ControlFlags& flags, Context& ctx) {
       {"version", 2},
       {"ngrc_version", std::string(version())},
       {"git_hash", std::string(git_hash())},
+      {"instruction_set", std::string(instruction_set())},
       {"requested_steps", loop.steps},
       {"metrics",
        {{"rmse_begin", metrics.rmse_begin},

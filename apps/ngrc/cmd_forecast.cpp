@@ -131,6 +131,7 @@ int run_forecast_command(const ForecastFlags& flags, Context& ctx) {
     const nlohmann::json run{{"format", "ngrc-run"},
                              {"version", std::string(version())},
                              {"git_hash", std::string(git_hash())},
+                             {"instruction_set", std::string(instruction_set())},
                              {"command_line", ctx.command_line},
                              {"config", config_to_json(config)}};
     write_file_atomically(folder->file("run.json"),

@@ -241,6 +241,7 @@ nlohmann::json run_json(const ComputedRun& c, const ReproduceResult& result,
   j["format"] = "ngrc-run";
   j["version"] = std::string(version());
   j["git_hash"] = std::string(git_hash());
+  j["instruction_set"] = std::string(instruction_set());
   j["command_line"] = options.command_line;
   j["seed"] = options.seed ? nlohmann::json(*options.seed) : nlohmann::json(nullptr);
   j["trials_override"] = options.trials ? nlohmann::json(*options.trials) : nlohmann::json(nullptr);

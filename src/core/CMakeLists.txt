@@ -42,5 +42,10 @@ target_link_libraries(ngrc_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_jso
   PRIVATE $<BUILD_INTERFACE:fmt::fmt-header-only> muparser::muparser)
 # Only io.cpp sees the version and hash, so a new commit recompiles one file.
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/io.cpp PROPERTIES COMPILE_DEFINITIONS
-  "NGRC_VERSION=\"${PROJECT_VERSION}\";NGRC_GIT_HASH=\"${NGRC_GIT_HASH}\"")
+  "NGRC_VERSION=\"${PROJECT_VERSION}\";NGRC_GIT_HASH=\"${NGRC_GIT_HASH}\";NGRC_ARCH=\"${NGRC_ARCH}\"")
 target_compile_options(ngrc_core PRIVATE -Wall -Wextra -Wpedantic)
+# Eigen's alignment, and so the layout of its objects, follows -march: code
+# that links ngrc::core is built for the same instruction set.
+if(NGRC_ARCH)
+  target_compile_options(ngrc_core INTERFACE -march=${NGRC_ARCH})
+endif()

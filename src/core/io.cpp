@@ -174,5 +174,9 @@ std::string_view version() {
 std::string_view git_hash() {
   return NGRC_GIT_HASH;
 }
+std::string_view instruction_set() {
+  constexpr std::string_view arch = NGRC_ARCH;
+  return arch.empty() ? std::string_view("default") : arch;
+}
 
 }  // namespace ngrc

@@ -71,6 +71,7 @@ TEST(Reproduce, ByteIdenticalForOneAndTwoThreads) {
   EXPECT_EQ(run["experiments"].size(), 3U);
   EXPECT_EQ(run["experiments"][2]["config"]["trials"], 6);
   EXPECT_TRUE(run.contains("git_hash"));
+  EXPECT_EQ(run["instruction_set"], std::string(ngrc::instruction_set()));
   EXPECT_TRUE(run.contains("command_line"));
   EXPECT_TRUE(fs::exists(root / "one" / "fig4.gp"));
   EXPECT_TRUE(ngrc::has_output_marker(root / "one"));

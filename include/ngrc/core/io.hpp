@@ -67,5 +67,8 @@ inline constexpr std::uintmax_t kMaxInputFileBytes = std::uintmax_t{1} << 30;
 /// The version string and git hash compiled into the library.
 [[nodiscard]] std::string_view version();
 [[nodiscard]] std::string_view git_hash();
+/// The instruction set the library was built for: the NGRC_ARCH it was
+/// configured with (passed as -march=), or "default" (the compiler's).
+[[nodiscard]] std::string_view instruction_set();
 
 }  // namespace ngrc
