@@ -106,11 +106,16 @@ std::vector<unsigned> first_primes(int n) {
   return primes;
 }
 
+// F^n and its Jacobian on buffers kept from one call to the next: Newton's
+// loop allocates nothing per iteration (the arithmetic is that of the
+// expressions x = F(x), J = DF(x) J evaluated into temporaries).
 struct MapEval {
   const Plant& plant;
   int ds;
   std::vector<double> u;
-  std::vector<double> jx, ju, next;
+  std::vector<double> jx, ju;
+  Eigen::VectorXd x, next;
+  Eigen::MatrixXd product;
 
   explicit MapEval(const Plant& p)
       : plant(p),
@@ -118,22 +123,65 @@ struct MapEval {
         u(static_cast<std::size_t>(p.control_dim()), 0.0),
         jx(static_cast<std::size_t>(ds * ds)),
         ju(static_cast<std::size_t>(ds * p.control_dim())),
-        next(static_cast<std::size_t>(ds)) {}
+        x(ds),
+        next(ds),
+        product(ds, ds) {}
 
-  // F^n(x) and its Jacobian.
-  Eigen::VectorXd iterate(const Eigen::VectorXd& x0, int n, Eigen::MatrixXd* jac) {
-    Eigen::VectorXd x = x0;
+  // F^n(x0), left in `x` (valid until the next call), and its Jacobian into
+  // *jac when jac is given.
+  const Eigen::VectorXd& iterate(const Eigen::VectorXd& x0, int n, Eigen::MatrixXd* jac) {
+    x = x0;
     if (jac) jac->setIdentity(ds, ds);
+    const auto size = static_cast<std::size_t>(ds);
     for (int j = 0; j < n; ++j) {
       if (jac) {
-        plant.jacobian(std::span<const double>(x.data(), static_cast<std::size_t>(ds)), u, jx, ju);
+        plant.jacobian(std::span<const double>(x.data(), size), u, jx, ju);
         const Eigen::Map<const Eigen::MatrixXd> dj(jx.data(), ds, ds);
-        *jac = dj * *jac;
+        product.noalias() = dj * *jac;
+        jac->swap(product);
       }
-      plant.step(std::span<const double>(x.data(), static_cast<std::size_t>(ds)), u, next);
-      x = Eigen::Map<const Eigen::VectorXd>(next.data(), ds);
+      plant.step(std::span<const double>(x.data(), size), u, std::span<double>(next.data(), size));
+      x.swap(next);
     }
     return x;
+  }
+};
+
+// Newton's method on G(x) = F^n(x) - x, G'(x) = DF^n(x) - I, from one
+// starting point, on buffers kept from one start to the next.
+struct NewtonSearch {
+  MapEval& map;
+  Eigen::MatrixXd eye, jac, shifted;
+  Eigen::VectorXd g, dx;
+  Eigen::PartialPivLU<Eigen::MatrixXd> lu;
+
+  explicit NewtonSearch(MapEval& m)
+      : map(m),
+        eye(Eigen::MatrixXd::Identity(m.ds, m.ds)),
+        jac(m.ds, m.ds),
+        shifted(m.ds, m.ds),
+        g(m.ds),
+        dx(m.ds),
+        lu(m.ds) {}
+
+  // Iterates x in place; true if it converged to |G(x)| <= tolerance
+  // max(1, |x|) (or stalled at a step below 1e-15 |x| within 1e3 times that).
+  bool converge(Eigen::VectorXd& x, int n, const OrbitOptions& options) {
+    for (int it = 0; it < options.max_iterations; ++it) {
+      g = map.iterate(x, n, &jac) - x;
+      if (!g.allFinite() || g.norm() > 1e12) return false;
+      if (g.norm() <= options.tolerance * std::max(1.0, x.norm())) return true;
+      shifted = jac - eye;
+      lu.compute(shifted);
+      dx = lu.solve(-g);
+      if (!dx.allFinite()) return false;
+      x += dx;
+      if (dx.norm() <= 1e-15 * std::max(1.0, x.norm())) {
+        return (map.iterate(x, n, nullptr) - x).norm() <=
+               1e3 * options.tolerance * std::max(1.0, x.norm());
+      }
+    }
+    return false;
   }
 };
 
@@ -146,35 +194,16 @@ std::vector<PeriodicOrbit> find_periodic_orbits(const Plant& plant, const OrbitO
   const std::vector<unsigned> bases = first_primes(ds);
   MapEval map(plant);
   std::vector<Eigen::VectorXd> found;  // one converged point per start, before dedup
-  const Eigen::MatrixXd eye = Eigen::MatrixXd::Identity(ds, ds);
+  NewtonSearch newton(map);
+  Eigen::VectorXd start(ds);
   for (int s = 0; s < options.starts; ++s) {
-    Eigen::VectorXd x(ds);
     for (int k = 0; k < ds; ++k) {
       const double t =
           radical_inverse(static_cast<unsigned>(s + 1), bases[static_cast<std::size_t>(k)]);
-      x(k) = lo[static_cast<std::size_t>(k)] +
-             t * (hi[static_cast<std::size_t>(k)] - lo[static_cast<std::size_t>(k)]);
+      start(k) = lo[static_cast<std::size_t>(k)] +
+                 t * (hi[static_cast<std::size_t>(k)] - lo[static_cast<std::size_t>(k)]);
     }
-    bool converged = false;
-    Eigen::MatrixXd jac(ds, ds);
-    for (int it = 0; it < options.max_iterations; ++it) {
-      const Eigen::VectorXd g = map.iterate(x, n, &jac) - x;
-      if (!g.allFinite() || g.norm() > 1e12) break;
-      if (g.norm() <= options.tolerance * std::max(1.0, x.norm())) {
-        converged = true;
-        break;
-      }
-      const Eigen::PartialPivLU<Eigen::MatrixXd> lu(jac - eye);
-      Eigen::VectorXd dx = lu.solve(-g);
-      if (!dx.allFinite()) break;
-      x += dx;
-      if (dx.norm() <= 1e-15 * std::max(1.0, x.norm())) {
-        converged = (map.iterate(x, n, nullptr) - x).norm() <=
-                    1e3 * options.tolerance * std::max(1.0, x.norm());
-        break;
-      }
-    }
-    if (converged && x.allFinite()) found.push_back(x);
+    if (newton.converge(start, n, options) && start.allFinite()) found.push_back(start);
   }
 
   std::vector<PeriodicOrbit> orbits;
