@@ -90,3 +90,12 @@ target_link_libraries(c_export_header_test PRIVATE ngrc_export_c99 ngrc::core GT
 target_compile_definitions(c_export_header_test PRIVATE NGRC_EXPORT_DIR="${ngrc_export_dir}"
   NGRC_SOURCE_DIR="${PROJECT_SOURCE_DIR}" NGRC_BINARY_DIR="${PROJECT_BINARY_DIR}")
 gtest_discover_tests(c_export_header_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+# scripts/compare_results.py, the regression check of `ngrc reproduce`
+# (README, "Checking a change"); no bytecode is written into the source tree.
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME scripts.compare_results
+    COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/scripts/compare_results_test.py)
+  set_tests_properties(scripts.compare_results PROPERTIES ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
+endif()
