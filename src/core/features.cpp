@@ -52,6 +52,34 @@ std::string component_name(const std::vector<std::string>& names, int comp) {
                                                : "X" + std::to_string(comp);
 }
 
+// The index of the first entry of `v` equal to an earlier one, or v.size().
+// Short lists (the usual: a few states, orders, components) are scanned
+// pairwise without allocating, as validate() runs for every model made;
+// longer ones go through a set. Both find the same entry.
+template <class T>
+std::size_t first_repeat(const std::vector<T>& v) {
+  constexpr std::size_t kScanned = 32;
+  if (v.size() <= kScanned) {
+    for (std::size_t i = 1; i < v.size(); ++i) {
+      for (std::size_t j = 0; j < i; ++j) {
+        if (v[j] == v[i]) return i;
+      }
+    }
+    return v.size();
+  }
+  std::set<T> seen;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    if (!seen.insert(v[i]).second) return i;
+  }
+  return v.size();
+}
+
+// The index of the first entry of `v` for which bad(entry), or v.size().
+template <class T, class Bad>
+std::size_t first_bad(const std::vector<T>& v, Bad bad) {
+  return static_cast<std::size_t>(std::find_if(v.begin(), v.end(), bad) - v.begin());
+}
+
 }  // namespace
 
 void FeatureSpec::validate() const {
@@ -64,39 +92,44 @@ void FeatureSpec::validate() const {
            std::to_string(state_names.size()) + " names for state dimension " +
            std::to_string(state_dim));
     }
-    std::set<std::string> names;
-    for (const auto& name : state_names) {
-      if (name.empty()) fail("state_names [" + join_names(state_names) + "] has an empty name");
-      if (!names.insert(name).second) {
-        fail("state_names [" + join_names(state_names) + "] repeats '" + name + "'");
-      }
+    // The first offending name is reported; an empty name before a repeat.
+    const std::size_t empty = first_bad(state_names, [](const auto& n) { return n.empty(); });
+    const std::size_t repeat = first_repeat(state_names);
+    if (empty < state_names.size() && empty <= repeat) {
+      fail("state_names [" + join_names(state_names) + "] has an empty name");
+    }
+    if (repeat < state_names.size()) {
+      fail("state_names [" + join_names(state_names) + "] repeats '" + state_names[repeat] + "'");
     }
   }
   auto check_indices = [&](const std::vector<int>& v, const char* field) {
     if (v.empty()) fail(std::string(field) + " must not be empty");
-    std::set<int> seen;
-    for (int i : v) {
-      if (i < 0 || i >= state_dim) {
-        fail(std::string(field) + " " + join_ints(v) + " has component " + std::to_string(i) +
-             " outside the state dimension " + std::to_string(state_dim));
-      }
-      if (!seen.insert(i).second) {
-        fail(std::string(field) + " " + join_ints(v) + " repeats component " + std::to_string(i));
-      }
+    // The first offending component is reported; out of range before a repeat.
+    const std::size_t outside = first_bad(v, [&](int i) { return i < 0 || i >= state_dim; });
+    const std::size_t repeat = first_repeat(v);
+    if (outside < v.size() && outside <= repeat) {
+      fail(std::string(field) + " " + join_ints(v) + " has component " +
+           std::to_string(v[outside]) + " outside the state dimension " +
+           std::to_string(state_dim));
+    }
+    if (repeat < v.size()) {
+      fail(std::string(field) + " " + join_ints(v) + " repeats component " +
+           std::to_string(v[repeat]));
     }
   };
   check_indices(observed, "observed");
   check_indices(outputs, "outputs");
   if (taps < 1) fail("taps (k) must be >= 1, got " + std::to_string(taps));
   if (skip < 1) fail("skip (s) must be >= 1, got " + std::to_string(skip));
-  std::set<int> seen;
-  for (int p : orders) {
-    if (p < 2 || p > kMaxMonomialOrder) {
-      fail("orders " + join_ints(orders) + " must each be in 2.." +
-           std::to_string(kMaxMonomialOrder));
-    }
-    if (!seen.insert(p).second)
-      fail("orders " + join_ints(orders) + " repeats " + std::to_string(p));
+  const std::size_t out_of_range =
+      first_bad(orders, [](int p) { return p < 2 || p > kMaxMonomialOrder; });
+  const std::size_t repeated_order = first_repeat(orders);
+  if (out_of_range < orders.size() && out_of_range <= repeated_order) {
+    fail("orders " + join_ints(orders) + " must each be in 2.." +
+         std::to_string(kMaxMonomialOrder));
+  }
+  if (repeated_order < orders.size()) {
+    fail("orders " + join_ints(orders) + " repeats " + std::to_string(orders[repeated_order]));
   }
   if (!std::isfinite(constant_value)) fail("constant_value must be finite");
   // Sizes are checked in floating point first, so that huge taps or orders

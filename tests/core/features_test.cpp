@@ -485,6 +485,49 @@ TEST(FeatureSpecValidate, StateNamesMustFitTheState) {
   EXPECT_EQ(s.feature_names(), FeatureSpec{}.feature_names(kXY));
 }
 
+// With two faults in one list the message names the one met first reading
+// the list in order (at the same entry, the range before the repeat), in
+// short lists (scanned pairwise) and long ones (more than 32 entries, a set).
+TEST(FeatureSpecValidate, NamesTheFirstOffendingEntryOfAList) {
+  FeatureSpec s;
+  s.observed = {1, 1, 5};
+  expect_invalid(s, "observed [1,1,5] repeats component 1");
+  s.observed = {5, 1, 1};
+  expect_invalid(s, "observed [5,1,1] has component 5 outside the state dimension 2");
+  s.observed = {1, 5, 5};
+  expect_invalid(s, "has component 5 outside");
+  s = {};
+  s.orders = {2, 2, 9};
+  expect_invalid(s, "orders [2,2,9] repeats 2");
+  s.orders = {9, 2, 2};
+  expect_invalid(s, "orders [9,2,2] must each be in 2..8");
+  s = {};
+  s.state_dim = 3;
+  s.observed = {0, 1, 2};
+  s.outputs = {0};
+  s.state_names = {"x", "x", ""};
+  expect_invalid(s, "state_names [x, x, ] repeats 'x'");
+  s.state_names = {"", "y", "y"};
+  expect_invalid(s, "has an empty name");
+  s.state_names = {"x", "", ""};
+  expect_invalid(s, "has an empty name");
+
+  FeatureSpec wide;
+  wide.state_dim = 40;
+  wide.outputs = {0};
+  wide.orders = {};
+  wide.observed.resize(40);
+  for (int i = 0; i < 40; ++i) wide.observed[static_cast<std::size_t>(i)] = i;
+  EXPECT_NO_THROW(wide.validate());
+  wide.observed.push_back(7);
+  expect_invalid(wide, "repeats component 7");
+  wide.observed.push_back(40);
+  expect_invalid(wide, "repeats component 7");
+  wide.observed[40] = 40;
+  wide.observed[41] = 7;
+  expect_invalid(wide, "has component 40 outside the state dimension 40");
+}
+
 TEST(FeatureSpecValidate, AnAutonomousSpecHasNoControl) {
   FeatureSpec s;
   s.control_dim = 0;
