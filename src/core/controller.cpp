@@ -23,10 +23,14 @@ Controller::Controller(Model model, Eigen::MatrixXd gain, ControllerOptions opti
   }
   if (!k_.allFinite()) throw InputError("gain K must be finite");
   const Eigen::MatrixXd wu = model_.control_weights();
-  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(wu, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  const Eigen::VectorXd& s = svd.singularValues();
-  const double smax = s(0);
-  const double smin = s(s.size() - 1);
+  // One input and one output (the paper's case, made once per trial of a
+  // sweep): the singular value is |w| and W_u^+ = 1/w, bit for bit what the
+  // SVD gives (it scales by |w|, and U, V are +-1).
+  const bool scalar = wu.size() == 1;
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd;
+  if (!scalar) svd.compute(wu, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const double smax = scalar ? std::abs(wu(0, 0)) : svd.singularValues()(0);
+  const double smin = scalar ? smax : svd.singularValues()(svd.singularValues().size() - 1);
   condition_ = smin > 0.0 ? smax / smin : std::numeric_limits<double>::infinity();
   if (!(smin >= options.min_singular_value) || !(condition_ <= options.max_condition)) {
     std::ostringstream w;
@@ -38,9 +42,14 @@ Controller::Controller(Model model, Eigen::MatrixXd gain, ControllerOptions opti
         w.str(), smin, condition_, options.min_singular_value, options.max_condition));
   }
   // W_u^+ = V S^{-1} U^T, safe now that S is bounded away from zero.
-  const Eigen::Index r = s.size();
-  pinv_ = svd.matrixV().leftCols(r) * s.cwiseInverse().asDiagonal() *
-          svd.matrixU().leftCols(r).transpose();
+  if (scalar) {
+    pinv_ = Eigen::MatrixXd::Constant(1, 1, 1.0 / wu(0, 0));
+  } else {
+    const Eigen::VectorXd& s = svd.singularValues();
+    const Eigen::Index r = s.size();
+    pinv_ = svd.matrixV().leftCols(r) * s.cwiseInverse().asDiagonal() *
+            svd.matrixU().leftCols(r).transpose();
+  }
   f_hat_.assign(static_cast<std::size_t>(d_out), 0.0);
   residual_.assign(static_cast<std::size_t>(d_out), 0.0);
 }
