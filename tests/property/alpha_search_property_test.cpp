@@ -140,6 +140,25 @@ Naive naive_search(const Problem& p, const ngrc::AlphaSearchOptions& o) {
   return best;
 }
 
+// The fast search's test RMSE against fit_ridge refit at its alpha and
+// against the naive search (its grid minimum, its final RMSE): relative
+// `rel` (1e-8 to the naive final RMSE, whose golden-section steps run in
+// other arithmetic) plus `rounding` times the RMS test target.
+// Returns the refit.
+ngrc::RidgeFit check_test_rmse(const Problem& p, const ngrc::AlphaSearchResult& fast,
+                               const Naive& naive, double rel, double rounding) {
+  ngrc::RidgeFit refit = ngrc::fit_ridge(p.train_features, p.train_targets, fast.alpha);
+  RC_ASSERT(refit.ok());
+  const double refit_rmse = ngrc::prediction_rmse(refit.weights, p.test_features, p.test_targets);
+  const double y_rms =
+      p.test_targets.norm() / std::sqrt(static_cast<double>(p.test_targets.size()));
+  const double absolute = rounding * y_rms;
+  RC_ASSERT(std::abs(fast.test_rmse - refit_rmse) <= rel * refit_rmse + absolute);
+  RC_ASSERT(fast.test_rmse <= naive.grid_min * (1.0 + rel) + absolute);
+  RC_ASSERT(std::abs(fast.test_rmse - naive.rmse) <= 1e-8 * naive.rmse + absolute);
+  return refit;
+}
+
 RC_GTEST_PROP(AlphaSearchProperty, EqualsTheNaivePerCandidateRefit, ()) {
   const Problem p = random_problem();
   const double scale = p.train_features.norm();
@@ -152,18 +171,10 @@ RC_GTEST_PROP(AlphaSearchProperty, EqualsTheNaivePerCandidateRefit, ()) {
   RC_ASSERT(fast.alpha >= 0.0);
   RC_ASSERT(fast.alpha <= o.alpha_max * (1.0 + 1e-12));
 
-  const ngrc::RidgeFit refit = ngrc::fit_ridge(p.train_features, p.train_targets, fast.alpha);
-  RC_ASSERT(refit.ok());
-  const double refit_rmse = ngrc::prediction_rmse(refit.weights, p.test_features, p.test_targets);
   // RMSEs carry an absolute rounding error of the size of eps kappa^2 times
   // the targets (the residual W O - Y cancels); 1e-12 of the RMS test target
   // covers it and stays 1e4 below the smallest noise level drawn.
-  const double y_rms =
-      p.test_targets.norm() / std::sqrt(static_cast<double>(p.test_targets.size()));
-  const double rounding = 1e-12 * y_rms;
-  RC_ASSERT(std::abs(fast.test_rmse - refit_rmse) <= 1e-10 * refit_rmse + rounding);
-  RC_ASSERT(fast.test_rmse <= naive.grid_min * (1.0 + 1e-10) + rounding);
-  RC_ASSERT(std::abs(fast.test_rmse - naive.rmse) <= 1e-8 * naive.rmse + rounding);
+  const ngrc::RidgeFit refit = check_test_rmse(p, fast, naive, 1e-10, 1e-12);
 
   const double eps = std::numeric_limits<double>::epsilon();
   const double tol = 64.0 * eps * kKappaMax * kKappaMax *
@@ -223,15 +234,7 @@ RC_GTEST_PROP(AlphaSearchProperty, FewerSamplesThanFeaturesEqualsTheNaiveRefit, 
   RC_ASSERT(fast.alpha > 0.0);
   RC_ASSERT(fast.fit.rank == n);
 
-  const ngrc::RidgeFit refit = ngrc::fit_ridge(p.train_features, p.train_targets, fast.alpha);
-  RC_ASSERT(refit.ok());
-  const double refit_rmse = ngrc::prediction_rmse(refit.weights, p.test_features, p.test_targets);
-  const double y_rms =
-      p.test_targets.norm() / std::sqrt(static_cast<double>(p.test_targets.size()));
-  const double rounding = 1e-10 * y_rms;
-  RC_ASSERT(std::abs(fast.test_rmse - refit_rmse) <= 1e-9 * refit_rmse + rounding);
-  RC_ASSERT(fast.test_rmse <= naive.grid_min * (1.0 + 1e-9) + rounding);
-  RC_ASSERT(std::abs(fast.test_rmse - naive.rmse) <= 1e-8 * naive.rmse + rounding);
+  const ngrc::RidgeFit refit = check_test_rmse(p, fast, naive, 1e-9, 1e-10);
   const double eps = std::numeric_limits<double>::epsilon();
   RC_ASSERT((fast.fit.weights - refit.weights).norm() <=
             64.0 * eps * 1e6 * (refit.weights.norm() + p.train_targets.norm() / scale));
