@@ -100,7 +100,11 @@ def compare_csv(old_text, new_text, moved):
 
 
 def claim_list(value):
-    return isinstance(value, list) and all(isinstance(v, dict) and "id" in v for v in value)
+    """A list of objects with distinct ids (report.json's claims)."""
+    if not isinstance(value, list) or not all(isinstance(v, dict) and "id" in v for v in value):
+        return False
+    ids = [v["id"] for v in value]
+    return all(isinstance(i, str) for i in ids) and len(set(ids)) == len(ids)
 
 
 def compare_keyed(old, new, where_of, moved):

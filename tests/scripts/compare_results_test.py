@@ -122,6 +122,16 @@ class CompareResults(unittest.TestCase):
         self.assertEqual(status, 1)
         self.assertIn("claims[fig3.rmse.1e-05].measured: max relative difference 0.0909", out)
 
+    def test_claims_with_a_repeated_id_are_compared_by_position(self):
+        # Matching by id would keep one of the two and hide the other.
+        twice = {"claims": [{"id": "a", "measured": 1.0}, {"id": "a", "measured": 2.0}]}
+        old = make_folder(self.root, "twice_old", report=twice)
+        moved = {"claims": [{"id": "a", "measured": 1.0}, {"id": "a", "measured": 2.5}]}
+        new = make_folder(self.root, "twice_new", report=moved)
+        status, out = compare(old, new)
+        self.assertEqual(status, 1)
+        self.assertIn("claims[].measured: max relative difference 0.2 at claims[1].measured", out)
+
     def test_missing_claim_and_missing_file_are_reported(self):
         fewer = {"claims": REPORT["claims"][:1]}
         new = make_folder(self.root, "new", report=fewer)
