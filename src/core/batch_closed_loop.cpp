@@ -5,6 +5,7 @@
 #include <bit>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <type_traits>
 #include <utility>
 
@@ -76,6 +77,7 @@ void paper_step(const PaperLanes& p, std::size_t n, double c, double a, double b
 struct BatchClosedLoop::Impl {
   std::unique_ptr<Plant> plant;
   FeatureSpec spec;
+  std::optional<PlantCompatibility> compatibility;  // of spec on plant, read once
   std::vector<Expression> terms;
   std::vector<int> mono_index, mono_offset;  // as FeatureBuilder
   int steps = 0;
@@ -118,6 +120,7 @@ BatchClosedLoop::BatchClosedLoop(const Plant& plant, const FeatureSpec& spec,
   Impl& m = *impl_;
   m.plant = plant.clone();
   m.spec = spec;
+  m.compatibility.emplace(plant, spec);
   m.terms = compile_terms(spec, "features: term");
   // The monomial table of FeatureBuilder: index tuples i_1 <= ... <= i_p in
   // lexicographic order, for each order in turn.
@@ -217,7 +220,7 @@ void BatchClosedLoop::set(std::size_t index, const Controller& controller, int t
   if (!(controller.model().spec() == spec)) {
     throw InputError("the controller was built for a model with other features");
   }
-  controller.model().check_compatible(*m.plant);
+  m.compatibility->check(controller.model());
   if (target < 0 || target >= static_cast<int>(m.targets.size())) {
     throw InputError(fmt::format("no target {} (add_target first)", target));
   }

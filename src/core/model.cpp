@@ -116,35 +116,53 @@ Model Model::perturbed(double sigma, Rng& rng, bool perturb_control_weights) con
 }
 
 void Model::check_compatible(const Plant& plant) const {
-  if (spec_.state_dim != plant.state_dim() ||
-      (spec_.control_dim != plant.control_dim() && spec_.control_dim != 0)) {
+  PlantCompatibility(plant, spec_).check(*this);
+}
+
+PlantCompatibility::PlantCompatibility(const Plant& plant, const FeatureSpec& spec)
+    : name_(plant.name()),
+      state_dim_(plant.state_dim()),
+      control_dim_(plant.control_dim()),
+      plant_spec_(plant.spec()),
+      state_names_(plant.state_names()),
+      spec_(spec) {
+  // The names are built only where check() gets to them: a spec for another
+  // state dimension fails the first test.
+  if (spec_.state_dim == state_dim_) feature_names_ = spec_.feature_names(state_names_);
+}
+
+void PlantCompatibility::check(const Model& model) const {
+  const FeatureSpec& spec = model.spec();
+  const TrainingInfo& info = model.info();
+  if (spec.state_dim != state_dim_ || (spec.control_dim != control_dim_ && spec.control_dim != 0)) {
     throw InputError(fmt::format(
         "model features are for state_dim {} and control_dim {}, but plant '{}' has {} and {}",
-        spec_.state_dim, spec_.control_dim, plant.name(), plant.state_dim(), plant.control_dim()));
+        spec.state_dim, spec.control_dim, name_, state_dim_, control_dim_));
   }
-  if (!info_.plant.name.empty() && info_.plant.name != plant.name()) {
+  if (!info.plant.name.empty() && info.plant.name != name_) {
     throw InputError(
-        fmt::format("model was trained on plant '{}', not '{}'", info_.plant.name, plant.name()));
+        fmt::format("model was trained on plant '{}', not '{}'", info.plant.name, name_));
   }
-  if (!info_.plant.equations.empty()) {
-    const PlantSpec given = plant.spec();
-    if (given.equations != info_.plant.equations ||
-        given.continuous_time != info_.plant.continuous_time) {
+  if (!info.plant.equations.empty()) {
+    if (plant_spec_.equations != info.plant.equations ||
+        plant_spec_.continuous_time != info.plant.continuous_time) {
       throw InputError(fmt::format("model was trained on the {} [{}], not on plant '{}'",
-                                   info_.plant.continuous_time ? "flow" : "map",
-                                   fmt::join(info_.plant.equations, "; "), plant.name()));
+                                   info.plant.continuous_time ? "flow" : "map",
+                                   fmt::join(info.plant.equations, "; "), name_));
     }
   }
-  const auto plant_names = plant.state_names();
-  if (!spec_.state_names.empty() && spec_.state_names != plant_names) {
+  if (!spec.state_names.empty() && spec.state_names != state_names_) {
     throw InputError(fmt::format("model was trained on states [{}], plant '{}' has [{}]",
-                                 fmt::join(spec_.state_names, ", "), plant.name(),
-                                 fmt::join(plant_names, ", ")));
+                                 fmt::join(spec.state_names, ", "), name_,
+                                 fmt::join(state_names_, ", ")));
   }
-  const auto expected = spec_.feature_names(plant_names);
-  if (expected != names_) {
+  const bool built = !feature_names_.empty() && spec == spec_;
+  const std::vector<std::string> expected =
+      built ? std::vector<std::string>{} : spec.feature_names(state_names_);
+  const std::vector<std::string>& names = built ? feature_names_ : expected;
+  if (names != model.feature_names()) {
     throw InputError(fmt::format("model feature names [{}] do not match the plant's [{}]",
-                                 fmt::join(names_, ", "), fmt::join(expected, ", ")));
+                                 fmt::join(model.feature_names(), ", "), fmt::join(names, ", ")));
   }
 }
 

@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <numeric>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "ngrc/core/error.hpp"
@@ -209,6 +210,20 @@ TEST(BatchClosedLoop, RefusesWhatItDoesNotSupport) {
   const double bad_sigma[1] = {0.1};
   EXPECT_THROW(batch.add(law, t, x0, bad_sigma, 1), ngrc::InputError);
   EXPECT_THROW(batch.add(law, t, std::span(x0, 1), {}, 1), ngrc::InputError);
+  // A model whose feature names are not the plant's (the plant's are read
+  // once, when the batch is made): refused, the slot not kept.
+  const ngrc::Model misnamed(spec, Eigen::MatrixXd(r.model->weights()),
+                             {"u", "c", "p", "q", "p^2", "p*q", "q^2"}, {});
+  const Controller misnamed_law(misnamed, Eigen::MatrixXd::Constant(1, 1, 0.5));
+  try {
+    batch.add(misnamed_law, t, x0, {}, 1);
+    ADD_FAILURE() << "a misnamed model was accepted";
+  } catch (const ngrc::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("do not match the plant's [u, c, x, y, x^2, x*y, y^2]"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_EQ(batch.size(), 0U);
   EXPECT_EQ(batch.add(law, t, x0, {}, 1), 0U);
   EXPECT_EQ(batch.size(), 1U);
 }

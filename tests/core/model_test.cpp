@@ -551,6 +551,40 @@ TEST(ModelCompatibility, RecordedStateNamesAndEquationsMustMatch) {
                      "plant 'henon'");
 }
 
+TEST(ModelCompatibility, OneReadingOfThePlantChecksModelsOfAnySpec) {
+  // Read once for the paper's spec; it then checks models of that spec
+  // against the names it built, and models of another spec against theirs.
+  const ngrc::HenonMap henon({}, false);
+  const ngrc::PlantCompatibility check(henon, FeatureSpec{});
+  EXPECT_NO_THROW(check.check(henon_model()));
+  const Model renamed(FeatureSpec{}, Eigen::MatrixXd::Zero(1, 7),
+                      {"u", "c", "p", "q", "p^2", "p*q", "q^2"}, {});
+  expect_input_error([&] { check.check(renamed); },
+                     "model feature names [u, c, p, q, p^2, p*q, q^2] do not match the plant's "
+                     "[u, c, x, y, x^2, x*y, y^2]");
+  FeatureSpec cubic;
+  cubic.orders = {3};
+  const Model third(cubic, Eigen::MatrixXd::Zero(1, 8), cubic.feature_names({"x", "y"}), {});
+  EXPECT_NO_THROW(check.check(third));
+  const Model third_misnamed(cubic, Eigen::MatrixXd::Zero(1, 8),
+                             {"u", "c", "x", "y", "x^2", "x*y", "y^2", "y^3"}, {});
+  expect_input_error([&] { check.check(third_misnamed); },
+                     "do not match the plant's [u, c, x, y, x^3, x^2*y, x*y^2, y^3]");
+  // A reading for another state dimension builds no names; its dimension
+  // test comes first, as in check_compatible.
+  FeatureSpec three;
+  three.state_dim = 3;
+  three.observed = {0, 1, 2};
+  const ngrc::PlantCompatibility other(henon, three);
+  expect_input_error([&] { other.check(renamed); },
+                     "model feature names [u, c, p, q, p^2, p*q, q^2] do not match");
+  ngrc::TrainingInfo info;
+  info.plant.name = "lozi";
+  const Model elsewhere(FeatureSpec{}, Eigen::MatrixXd::Zero(1, 7), kNames, info);
+  expect_input_error([&] { check.check(elsewhere); },
+                     "model was trained on plant 'lozi', not 'henon'");
+}
+
 TEST_F(ModelFiles, TermsStateNamesAndTheIncrementFormRoundTripBitForBit) {
   const Model m = henon_with_terms();
   EXPECT_EQ(m.feature_names().back(), "sin(x*y)[-1]");

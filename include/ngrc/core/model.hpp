@@ -116,6 +116,7 @@ class Model {
   /// Throws InputError if the spec does not fit `plant` (state or control
   /// dimension, state names), naming both. An autonomous model (control_dim
   /// 0) fits a plant with controls: it forecasts the plant left uncontrolled.
+  /// PlantCompatibility makes the same check for many models.
   void check_compatible(const Plant& plant) const;
 
   [[nodiscard]] nlohmann::json to_json() const;
@@ -136,6 +137,28 @@ class Model {
   RowMatrix w_;
   std::vector<std::string> names_;
   TrainingInfo info_;
+};
+
+/// Model::check_compatible against one plant, for many models: the plant's
+/// dimensions, name, spec and state names, and the feature names that a spec
+/// gives on them, are read once (BatchClosedLoop::set checks the model of
+/// every slot; building the names per model was 2% of `ngrc reproduce`).
+class PlantCompatibility {
+ public:
+  /// Reads `plant`; `spec` is the spec most checked models have (others are
+  /// checked too, their feature names built per check).
+  PlantCompatibility(const Plant& plant, const FeatureSpec& spec);
+  /// model.check_compatible(plant): the same verdict, the same message.
+  void check(const Model& model) const;
+
+ private:
+  std::string name_;
+  int state_dim_ = 0;
+  int control_dim_ = 0;
+  PlantSpec plant_spec_;
+  std::vector<std::string> state_names_;
+  FeatureSpec spec_;
+  std::vector<std::string> feature_names_;  // spec_'s on state_names_; empty: not built
 };
 
 }  // namespace ngrc
