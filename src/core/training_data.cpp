@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "ngrc/core/error.hpp"
+#include "ngrc/core/plants/henon.hpp"
 
 namespace ngrc {
 
@@ -271,9 +272,42 @@ TrainingDataGenerator::TrainingDataGenerator(const Plant& plant, const FeatureSp
       next_(static_cast<std::size_t>(plant.state_dim())),
       u_(static_cast<std::size_t>(plant.control_dim())),
       row_(static_cast<std::size_t>(spec.state_dim)),
-      lin_(static_cast<std::size_t>(spec.linear_dim())) {}
+      lin_(static_cast<std::size_t>(spec.linear_dim())) {
+  if (const auto* h = dynamic_cast<const HenonMap*>(&plant);
+      h != nullptr && plant.control_dim() == 1) {
+    henon_ = true;
+    const HenonMap::Parameters p = h->values();
+    henon_a_ = p.a;
+    henon_b_ = p.b;
+    henon_g_ = p.g;
+    if (!options_.noise_sigma.empty()) {
+      noise_x_ = options_.noise_sigma[0];
+      noise_y_ = options_.noise_sigma[1];
+    }
+  }
+}
+
+bool TrainingDataGenerator::step_henon(Rng& rng) {
+  const double u = rng.normal(options_.sigma_u);
+  const double xi = x_[0];
+  // HenonMap::step with one control (Eq. 16-17), then advance()'s noise,
+  // x before y.
+  double nx = 1.0 - henon_a_ * xi * xi + x_[1] + henon_g_ * u;
+  double ny = henon_b_ * xi + 0.0;
+  if (noise_x_ != 0.0) nx += rng.normal(noise_x_);
+  if (noise_y_ != 0.0) ny += rng.normal(noise_y_);
+  u_[0] = u;
+  next_[0] = nx;
+  next_[1] = ny;
+  const double bound = options_.escape_bound;
+  bool escaped =
+      !std::isfinite(nx) || std::abs(nx) > bound || !std::isfinite(ny) || std::abs(ny) > bound;
+  if (options_.escape == EscapeTest::region) escaped = escaped || !region_.contains(next_);
+  return escaped;
+}
 
 bool TrainingDataGenerator::step(Rng& rng) {
+  if (henon_) return step_henon(rng);
   for (auto& v : u_) v = rng.normal(options_.sigma_u);
   advance(plant_, x_, u_, options_.noise_sigma, rng, next_);
   bool escaped = false;

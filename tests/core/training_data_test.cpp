@@ -9,7 +9,11 @@
 #include <array>
 #include <cmath>
 #include <ios>
+#include <memory>
+#include <span>
 #include <stdexcept>
+#include <string>
+#include <string_view>
 #include <vector>
 
 #include "ngrc/core/error.hpp"
@@ -318,6 +322,91 @@ TEST(TrainingData, SameSeedGivesBitIdenticalData) {
   EXPECT_EQ(a.train.features, b.train.features);
   EXPECT_EQ(a.test.targets, b.test.targets);
   EXPECT_NE(a.train.features, c.train.features);  // same shape; segments may differ in length
+}
+
+// The Henon map behind the Plant interface only: not a HenonMap, so the
+// generator takes its general path (the virtual step, then advance()).
+class ForwardedHenon final : public ngrc::Plant {
+ public:
+  explicit ForwardedHenon(const ngrc::ParameterMap& overrides) : henon_(overrides) {}
+  [[nodiscard]] std::unique_ptr<Plant> clone() const override {
+    return std::make_unique<ForwardedHenon>(*this);
+  }
+  [[nodiscard]] std::string_view name() const override { return "forwarded-henon"; }
+  [[nodiscard]] int state_dim() const override { return 2; }
+  [[nodiscard]] int control_dim() const override { return 1; }
+  [[nodiscard]] std::vector<std::string> state_names() const override {
+    return henon_.state_names();
+  }
+  [[nodiscard]] std::vector<ngrc::PlantParameter> parameters() const override {
+    return henon_.parameters();
+  }
+  [[nodiscard]] const ngrc::PlantInfo& info() const override { return henon_.info(); }
+  void step(std::span<const double> x, std::span<const double> u,
+            std::span<double> next) const noexcept override {
+    henon_.step(x, u, next);
+  }
+  [[nodiscard]] ngrc::Region sampling_region() const override { return henon_.sampling_region(); }
+
+ private:
+  ngrc::HenonMap henon_;
+};
+
+// The HenonMap's inline step (TrainingDataGenerator::step_henon) against the
+// general path on the same map: the same draws in the same order, so the same
+// segments, restarts and samples bit for bit, with and without process noise
+// (also on one component only), for both escape tests and both actions.
+TEST(TrainingData, TheHenonMapsInlineStepIsTheGeneralPathBitForBit) {
+  const ngrc::ParameterMap overrides{{"g", 0.7}};
+  const ngrc::HenonMap henon(overrides);
+  const ForwardedHenon forwarded(overrides);
+  const FeatureSpec spec;
+  struct Case {
+    std::vector<double> noise;
+    ngrc::EscapeTest escape;
+    ngrc::EscapeAction action;
+    double sigma_u;
+  };
+  const std::vector<Case> cases{
+      {{}, ngrc::EscapeTest::region, ngrc::EscapeAction::discard, 0.05},
+      {{1e-3, 1e-3}, ngrc::EscapeTest::region, ngrc::EscapeAction::discard, 0.05},
+      {{0.0, 2e-2}, ngrc::EscapeTest::region, ngrc::EscapeAction::segment, 0.1},
+      {{3e-2, 0.0}, ngrc::EscapeTest::diverge, ngrc::EscapeAction::segment, 0.5},
+  };
+  int restarts = 0;
+  for (const Case& c : cases) {
+    TrainingDataOptions o;
+    o.train_points = 40;
+    o.test_points = 60;
+    o.noise_sigma = c.noise;
+    o.escape = c.escape;
+    o.on_escape = c.action;
+    o.sigma_u = c.sigma_u;
+    o.escape_bound = 5.0;
+    o.max_restarts = 100000;
+    for (std::uint64_t seed : {1U, 2U, 3U}) {
+      ngrc::Rng ra(seed);
+      ngrc::Rng rb(seed);
+      const auto a = ngrc::generate_training_data(henon, spec, o, ra);
+      const auto b = ngrc::generate_training_data(forwarded, spec, o, rb);
+      ASSERT_TRUE(a.complete) << "case " << (&c - cases.data()) << ", seed " << seed;
+      ASSERT_TRUE(b.complete);
+      EXPECT_EQ(a.restarts, b.restarts);
+      restarts += a.restarts;
+      ASSERT_EQ(a.segments.size(), b.segments.size());
+      for (std::size_t s = 0; s < a.segments.size(); ++s) {
+        EXPECT_EQ(a.segments[s].states, b.segments[s].states);
+        EXPECT_EQ(a.segments[s].controls, b.segments[s].controls);
+        EXPECT_EQ(a.segments[s].escaped, b.segments[s].escaped);
+      }
+      EXPECT_EQ(a.train.features, b.train.features);
+      EXPECT_EQ(a.train.targets, b.train.targets);
+      EXPECT_EQ(a.test.features, b.test.features);
+      EXPECT_EQ(a.test.targets, b.test.targets);
+      EXPECT_EQ(ra.next(), rb.next());  // both streams are at the same place
+    }
+  }
+  EXPECT_GT(restarts, 0);  // the escape paths were taken
 }
 
 // ---- segments ------------------------------------------------------------------------

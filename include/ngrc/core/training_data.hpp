@@ -168,6 +168,9 @@ class TrainingDataGenerator {
  private:
   // One step from x_: draws u_ and the noise into next_; true if next_ escaped.
   bool step(Rng& rng);
+  // step() for the one-input Henon map: HenonMap::step and advance() inline,
+  // the same operations and draws in the same order (the same bits).
+  bool step_henon(Rng& rng);
   // The samples of out.segments[0 .. used) into out.train and out.test.
   void write_datasets(std::size_t used, TrainingData& out);
 
@@ -178,6 +181,10 @@ class TrainingDataGenerator {
   FeatureBuilder builder_;
   ObservationHistory history_;
   std::vector<double> x_, next_, u_, row_, lin_, seg_states_, seg_controls_;
+  // The plant is the one-input HenonMap: its a, b, g, and sigma_d per component.
+  bool henon_ = false;
+  double henon_a_ = 0.0, henon_b_ = 0.0, henon_g_ = 0.0;
+  double noise_x_ = 0.0, noise_y_ = 0.0;
 };
 
 /// The feature/target pairs of a recorded trajectory: states (N+1 rows) and
