@@ -102,17 +102,44 @@ void Model::predict_next(std::span<const double> state_features, std::span<const
 }
 
 Model Model::perturbed(double sigma, Rng& rng, bool perturb_control_weights) const {
+  Model out(*this);
+  out.perturb(sigma, rng, perturb_control_weights);
+  return out;
+}
+
+void Model::perturb(double sigma, Rng& rng, bool perturb_control_weights) {
   if (!std::isfinite(sigma) || sigma < 0.0) {
     throw InputError(fmt::format("model error: sigma must be finite and >= 0, got {}", sigma));
   }
-  Eigen::MatrixXd w = w_;
-  for (Eigen::Index r = 0; r < w.rows(); ++r) {
-    for (Eigen::Index c = 0; c < w.cols(); ++c) {
-      const bool is_control = c < spec_.control_dim;
-      if (!is_control || perturb_control_weights) w(r, c) += rng.normal(sigma);
+  // W + dW row by row, as the draws have always been made; `apply` false
+  // only tests that every perturbed weight is finite.
+  const auto step = [&](Rng& draws, bool apply) {
+    for (Eigen::Index r = 0; r < w_.rows(); ++r) {
+      for (Eigen::Index c = 0; c < w_.cols(); ++c) {
+        const bool is_control = c < spec_.control_dim;
+        if (!is_control || perturb_control_weights) {
+          const double v = w_(r, c) + draws.normal(sigma);
+          if (!apply && !std::isfinite(v)) return false;
+          if (apply) w_(r, c) = v;
+        }
+      }
+    }
+    return true;
+  };
+  // Every normal draw has |z| < 15 (the ziggurat's tail ends at
+  // r - ln(2^-53) / r = 14.1, random.hpp), so below this reach no weight can
+  // leave the doubles. Beyond it a copy of the stream tests first, so that a
+  // refused step leaves the weights as they were.
+  const double reach = w_.cwiseAbs().maxCoeff() + 16.0 * sigma;
+  if (!(reach <= 0x1p1000)) {
+    Rng probe = rng;
+    if (!step(probe, false)) {
+      throw InputError(
+          fmt::format("model error: sigma = {} makes a weight non-finite (the largest is {})",
+                      sigma, w_.cwiseAbs().maxCoeff()));
     }
   }
-  return Model(spec_, w, names_, info_);
+  step(rng, true);
 }
 
 void Model::check_compatible(const Plant& plant) const {

@@ -180,27 +180,48 @@ NoiseSweepResult run_noise_sweep(const NoiseSweepConfig& config, const MonteCarl
       mc_in.progress(both ? 2 * done : done, 2 * total);
     };
   }
-  // One Trainer per thread: the spec checks, feature builder, names and
-  // buffers are made once per thread, not once per trial.
+  // Per thread, made once and reset trial by trial in their own storage: the
+  // Trainer (spec checks, feature builder, names, buffers and its model), the
+  // perturbed model, K and the controller.
   const TrainOptions train_options = config.training.options(spec, 0);
-  tbb::enumerable_thread_specific<std::unique_ptr<Trainer>> trainers;
+  struct TrialWorkspace {
+    TrialWorkspace(const Plant& p, const TrainOptions& o) : trainer(p, o) {}
+    Trainer trainer;
+    std::optional<Model> perturbed;
+    Eigen::MatrixXd gain;
+    std::optional<Controller> controller;
+  };
+  tbb::enumerable_thread_specific<std::unique_ptr<TrialWorkspace>> workspaces;
   auto table = monte_carlo(grid, trials, mc, [&](std::size_t g, std::size_t t, std::uint64_t seed) {
     SweepTrial trial;
     const std::size_t level = g / n_k;
     const double sigma = config.sigmas[level];
     const double k = gains[g % n_k];
-    std::unique_ptr<Trainer>& trainer = trainers.local();
-    if (!trainer) trainer = std::make_unique<Trainer>(*plant, train_options);
-    TrainResult& trained = trainer->train(derive_seed(seed, {0}));
+    std::unique_ptr<TrialWorkspace>& ws = workspaces.local();
+    if (!ws) ws = std::make_unique<TrialWorkspace>(*plant, train_options);
+    const TrainResult& trained = ws->trainer.train(derive_seed(seed, {0}));
     trial.training = trained.status;
     if (!trained.ok()) return trial;
-    Model model = std::move(*trained.model);
+    // The trained model stays the Trainer's (valid until its next train()).
+    const Model* model = &*trained.model;
     if (config.model_error > 0.0 && sigma > 0.0) {
       Rng rng(derive_seed(seed, {2}));
-      model = model.perturbed(config.model_error * sigma, rng, config.perturb_control_weights);
+      if (ws->perturbed) {
+        *ws->perturbed = *model;
+      } else {
+        ws->perturbed.emplace(*model);
+      }
+      ws->perturbed->perturb(config.model_error * sigma, rng, config.perturb_control_weights);
+      model = &*ws->perturbed;
     }
+    ws->gain = k * Eigen::MatrixXd::Identity(d_out, d_out);
     try {
-      const Controller controller(std::move(model), k * Eigen::MatrixXd::Identity(d_out, d_out));
+      if (ws->controller) {
+        ws->controller->reset(*model, ws->gain);
+      } else {
+        ws->controller.emplace(*model, ws->gain);
+      }
+      const Controller& controller = *ws->controller;
       if (batch) {
         batch->set(g * trials + t, controller, target_id, start, noise[level],
                    derive_seed(seed, {1}));

@@ -5,6 +5,7 @@
 #include <Eigen/Dense>
 #include <array>
 #include <cmath>
+#include <vector>
 
 #include "ngrc/core/closed_loop.hpp"
 #include "ngrc/core/desired_trajectory.hpp"
@@ -134,6 +135,75 @@ TEST(Controller, SquareMimoLawSolvesWu) {
   const Eigen::Vector2d expected = wu.lu().solve(Eigen::Vector2d(1.0, -1.0) - f_hat + k * e);
   EXPECT_NEAR(u[0], expected(0), 1e-14);
   EXPECT_NEAR(u[1], expected(1), 1e-14);
+}
+
+// reset() against a new controller: W_u^+, kappa, K, the model and the law's
+// output bit for bit, for the paper's scalar case, a square MIMO one and a
+// switch between them; refused resets leave the controller as it was.
+TEST(Controller, ResetIsANewControllerAndARefusalChangesNothing) {
+  FeatureSpec mimo;
+  mimo.control_dim = 2;
+  mimo.outputs = {0, 1};
+  Eigen::MatrixXd w = Eigen::MatrixXd::Zero(2, mimo.total_dim());
+  w.leftCols(2) << 1.0, 2.0, 0.5, -1.0;
+  w(0, 2) = 0.3;
+  w(1, 3) = -0.7;
+  Eigen::Matrix2d k2;
+  k2 << 0.5, 0.2, -0.1, 0.3;
+  struct Case {
+    Model model;
+    Eigen::MatrixXd gain;
+  };
+  const std::vector<Case> cases{{paper_spec_model(0.8), Eigen::MatrixXd::Constant(1, 1, -0.3)},
+                                {paper_spec_model(-1.7), Eigen::MatrixXd::Constant(1, 1, 0.9)},
+                                {make_model(mimo, w), k2},
+                                {paper_spec_model(1.1), Eigen::MatrixXd::Constant(1, 1, 0.2)}};
+  Controller kept(paper_spec_model(1.0), Eigen::MatrixXd::Constant(1, 1, 0.5));
+  const auto expect_same = [](Controller& a, Controller& b) {
+    EXPECT_EQ(a.control_pseudo_inverse(), b.control_pseudo_inverse());
+    EXPECT_EQ(a.control_condition_number(), b.control_condition_number());
+    EXPECT_EQ(a.gain(), b.gain());
+    EXPECT_EQ(a.model().weights(), b.model().weights());
+    EXPECT_EQ(a.model().spec(), b.model().spec());
+    const auto d = static_cast<std::size_t>(a.model().spec().output_dim());
+    std::vector<double> o_x(static_cast<std::size_t>(a.model().spec().state_feature_dim()), 0.25);
+    const std::vector<double> y(d, 0.4);
+    const std::vector<double> des(d, -0.1);
+    const std::vector<double> next(d, 0.7);
+    std::vector<double> ua(static_cast<std::size_t>(a.model().spec().control_dim));
+    std::vector<double> ub(ua.size());
+    a.compute(o_x, y, des, next, ua);
+    b.compute(o_x, y, des, next, ub);
+    EXPECT_EQ(ua, ub);
+  };
+  for (const Case& c : cases) {
+    kept.reset(c.model, c.gain);
+    Controller fresh(c.model, c.gain);
+    expect_same(kept, fresh);
+  }
+  // Refused: a W_u too small, a K of the wrong shape, an autonomous model.
+  const Controller before = kept;
+  expect_input_error([&] { kept.reset(paper_spec_model(1e-9), Eigen::MatrixXd::Zero(1, 1)); },
+                     "too small to act through");
+  expect_input_error([&] { kept.reset(paper_spec_model(2.0), Eigen::MatrixXd::Zero(2, 2)); },
+                     "gain K must be 1 x 1");
+  FeatureSpec autonomous;
+  autonomous.control_dim = 0;
+  expect_input_error(
+      [&] {
+        kept.reset(make_model(autonomous, Eigen::MatrixXd::Zero(1, autonomous.total_dim())),
+                   Eigen::MatrixXd::Zero(1, 1));
+      },
+      "no control inputs");
+  Controller restored = before;
+  expect_same(kept, restored);
+  // The options are the controller's own: loose limits accept what the
+  // defaults refuse.
+  ngrc::ControllerOptions loose;
+  loose.min_singular_value = 1e-12;
+  Controller tolerant(paper_spec_model(1.0), Eigen::MatrixXd::Zero(1, 1), loose);
+  EXPECT_NO_THROW(tolerant.reset(paper_spec_model(1e-9), Eigen::MatrixXd::Zero(1, 1)));
+  EXPECT_EQ(tolerant.control_pseudo_inverse()(0, 0), 1.0 / 1e-9);
 }
 
 TEST(Controller, MoreOutputsThanControlsIsLeastSquares) {

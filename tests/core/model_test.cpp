@@ -10,6 +10,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -158,6 +159,39 @@ TEST(Model, PerturbedAddsGaussianErrorOnceAndReproducibly) {
   const Model keep_u = m.perturbed(0.01, c, false);
   EXPECT_EQ(keep_u.control_weights(), m.control_weights());
   EXPECT_NE(keep_u.state_weights(), m.state_weights());
+}
+
+TEST(Model, PerturbInPlaceIsPerturbedBitForBit) {
+  const Model m = henon_model();
+  for (const bool with_u : {true, false}) {
+    ngrc::Rng a(11);
+    ngrc::Rng b(11);
+    const Model copy = m.perturbed(0.05, a, with_u);
+    Model in_place = m;
+    in_place.perturb(0.05, b, with_u);
+    EXPECT_EQ(in_place.weights(), copy.weights());
+    EXPECT_NE(in_place.weights(), m.weights());
+    EXPECT_EQ(a.next(), b.next());  // the same number of draws
+    EXPECT_EQ(in_place.feature_names(), m.feature_names());
+    EXPECT_EQ(in_place.spec(), m.spec());
+  }
+  // A step past the doubles is refused and leaves the weights as they were,
+  // in place and as a copy.
+  // (sigma = DBL_MAX: any draw with |z| > 1 overflows, here the first.)
+  Model huge = m;
+  constexpr double kMax = std::numeric_limits<double>::max();
+  ngrc::Rng r(3);
+  ngrc::Rng probe = r;
+  ASSERT_GT(std::abs(probe.normal()), 1.0);
+  expect_input_error([&] { huge.perturb(kMax, r, true); }, "makes a weight non-finite");
+  EXPECT_EQ(huge.weights(), m.weights());
+  EXPECT_THROW((void)m.perturbed(kMax, r, true), InputError);
+  expect_input_error([&] { huge.perturb(-1.0, r, true); }, "sigma must be finite and >= 0");
+  // Large but representable steps are taken.
+  Model large = m;
+  large.perturb(1e290, r, true);
+  EXPECT_TRUE(large.weights().allFinite());
+  EXPECT_GT(large.weights().cwiseAbs().maxCoeff(), 1e280);
 }
 
 // ---- compatibility ----------------------------------------------------------------------

@@ -11,11 +11,14 @@
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <utility>
 #include <vector>
 
 #include "heap_counter.hpp"
 #include "ngrc/core/batch_closed_loop.hpp"
+#include "ngrc/core/controller.hpp"
+#include "ngrc/core/model.hpp"
 #include "ngrc/core/plants/henon.hpp"
 #include "ngrc/core/random.hpp"
 #include "ngrc/core/ridge.hpp"
@@ -189,6 +192,47 @@ TEST(SweepAllocations, AWarmTrainerDoesNotAllocate) {
   const ngrc::Model taken = std::move(*trainer.result().model);
   EXPECT_GT(allocations([&] { (void)trainer.train(3); }), 0);
   EXPECT_EQ(taken.info().seed, 2U);
+}
+
+// A noise-sweep trial's setup after its training (control_experiments.cpp):
+// the perturbed model copied into a kept one and perturbed in place, K, and
+// the kept controller reset. Warm, none of it allocates.
+TEST(SweepAllocations, AWarmTrialSetupDoesNotAllocate) {
+  if (!kHeapCounting) GTEST_SKIP() << kHeapCountingOff;
+  ngrc::TrainOptions paper;
+  paper.data.on_escape = ngrc::EscapeAction::discard;
+  ngrc::Trainer trainer(kHenon, paper);
+  std::optional<ngrc::Model> perturbed;
+  Eigen::MatrixXd gain;
+  std::optional<ngrc::Controller> controller;
+  auto setup = [&](std::uint64_t seed, double k) {
+    const ngrc::TrainResult& r = trainer.train(seed);
+    ASSERT_TRUE(r.ok());
+    const long n = allocations([&] {
+      ngrc::Rng rng(seed);
+      if (perturbed) {
+        *perturbed = *r.model;
+      } else {
+        perturbed.emplace(*r.model);
+      }
+      perturbed->perturb(1e-3, rng, true);
+      gain = k * Eigen::MatrixXd::Identity(1, 1);
+      if (controller) {
+        controller->reset(*perturbed, gain);
+      } else {
+        controller.emplace(*perturbed, gain);
+      }
+    });
+    if (seed > 1) {
+      EXPECT_EQ(n, 0) << "seed " << seed;
+    } else {
+      EXPECT_GT(n, 0);  // the first trial makes the kept objects
+    }
+    EXPECT_EQ(controller->model().weights(), perturbed->weights());
+    EXPECT_EQ(controller->gain()(0, 0), k);
+  };
+  for (std::uint64_t seed = 1; seed < 30; ++seed)
+    setup(seed, -0.5 + 0.05 * static_cast<double>(seed));
 }
 
 }  // namespace

@@ -45,6 +45,12 @@ class Controller {
   /// ill-conditioned to act through.
   Controller(Model model, Eigen::MatrixXd gain, ControllerOptions options = {});
 
+  /// Controller(model, gain, options) with this controller's options, in its
+  /// own storage: a sweep resets one controller per trial without allocating
+  /// when the model's shapes are the last one's. Throws as the constructor,
+  /// and then leaves the controller as it was.
+  void reset(const Model& model, const Eigen::MatrixXd& gain);
+
   [[nodiscard]] const Model& model() const { return model_; }
   [[nodiscard]] const Eigen::MatrixXd& gain() const { return k_; }
   [[nodiscard]] const Eigen::MatrixXd& control_pseudo_inverse() const { return pinv_; }
@@ -58,7 +64,15 @@ class Controller {
                std::span<double> u) noexcept;
 
  private:
+  // Throws InputError for a model without controls or a K that is not
+  // d_out x d_out and finite.
+  static void check_gain(const Model& model, const Eigen::MatrixXd& gain);
+  // W_u^+ into pinv_ and kappa(W_u) into condition_, or InputError for a W_u
+  // too small or too ill-conditioned to act through (then neither changes).
+  void invert_control_weights(const Model& model);
+
   Model model_;
+  ControllerOptions options_;
   Eigen::MatrixXd k_;     // d_out x d_out
   Eigen::MatrixXd pinv_;  // d_u x d_out
   double condition_ = 1.0;

@@ -109,9 +109,13 @@ class Model {
   void predict_next(std::span<const double> state_features, std::span<const double> u,
                     std::span<const double> y, std::span<double> out) const noexcept;
 
-  /// The model with W -> W + dW, dW_jk ~ N(0, sigma^2) drawn once (Sec. VI C).
-  /// With `perturb_control_weights` false, W_u is left as learned.
+  /// The model with W -> W + dW, dW_jk ~ N(0, sigma^2) drawn once (Sec. VI C),
+  /// row by row. With `perturb_control_weights` false, W_u is left as learned.
   [[nodiscard]] Model perturbed(double sigma, Rng& rng, bool perturb_control_weights) const;
+  /// perturbed() in place: the same draws, the same weights, no allocation.
+  /// Throws InputError for a bad sigma or a weight the step makes non-finite,
+  /// and then leaves the model (not the stream) as it was.
+  void perturb(double sigma, Rng& rng, bool perturb_control_weights);
 
   /// Throws InputError if the spec does not fit `plant` (state or control
   /// dimension, state names), naming both. An autonomous model (control_dim
