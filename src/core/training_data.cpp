@@ -131,10 +131,15 @@ void write_samples(const FeatureSpec& spec, const FeatureBuilder& builder, Sampl
   auto load_row = [&](Eigen::Index i) {
     for (int k = 0; k < spec.state_dim; ++k) row[static_cast<std::size_t>(k)] = states(i, k);
   };
-  load_row(0);
-  history.fill(row);
+  // Without delay taps O_lin,i is the observed part of X_i itself: read from
+  // the states directly, the values the delay line would hold.
+  const bool no_delay = spec.taps == 1;
+  if (!no_delay) {
+    load_row(0);
+    history.fill(row);
+  }
   for (Eigen::Index i = 0; i < steps; ++i) {
-    if (i > 0) {
+    if (i > 0 && !no_delay) {
       load_row(i);
       history.push(row);
     }
@@ -143,7 +148,11 @@ void write_samples(const FeatureSpec& spec, const FeatureBuilder& builder, Sampl
     Dataset& data = sample < split ? head : tail;
     const Eigen::Index col = sample < split ? sample : sample - split;
     for (int k = 0; k < spec.control_dim; ++k) data.features(k, col) = controls(i, k);
-    history.linear(lin);
+    if (no_delay) {
+      for (std::size_t q = 0; q < lin.size(); ++q) lin[q] = states(i, spec.observed[q]);
+    } else {
+      history.linear(lin);
+    }
     builder.state_features(
         lin, std::span<double>(data.features.col(col).data() + spec.control_dim, state_features));
     for (int q = 0; q < spec.output_dim(); ++q) {

@@ -697,6 +697,30 @@ TEST(TrainingData, DelayTapsSpendTheirWarmupBeforeTheFirstSample) {
   }
 }
 
+// Without delay taps the linear part is read from the states directly (no
+// delay line): the observed components in the spec's order, also a subset.
+TEST(DatasetFromTrajectory, WithoutTapsTheLinearPartIsTheObservedStateInOrder) {
+  Eigen::MatrixXd states(4, 3);
+  Eigen::MatrixXd controls(3, 1);
+  for (int i = 0; i < 4; ++i) states.row(i) << 0.5 + i, -0.25 * i, 3.0 - i;
+  for (int i = 0; i < 3; ++i) controls(i, 0) = 7.0 + i;
+  FeatureSpec spec;
+  spec.state_dim = 3;
+  spec.observed = {2, 0};
+  spec.outputs = {1};
+  const auto data = ngrc::dataset_from_trajectory(spec, states, controls);
+  ASSERT_EQ(data.size(), 3);
+  ASSERT_EQ(data.features.rows(), 7);  // u, c, z, x, z^2, z*x, x^2
+  for (int i = 0; i < 3; ++i) {
+    const double x = states(i, 0);
+    const double z = states(i, 2);
+    const Eigen::VectorXd expected =
+        (Eigen::VectorXd(7) << 7.0 + i, 1.0, z, x, z * z, z * x, x * x).finished();
+    EXPECT_EQ(data.features.col(i), expected) << "sample " << i;
+    EXPECT_EQ(data.targets(0, i), states(i + 1, 1));
+  }
+}
+
 TEST(DatasetFromTrajectory, SamplesStartOnceTheDelayLineIsFull) {
   FeatureSpec spec;
   spec.taps = 3;
