@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "control_setup.hpp"
 #include "ngrc/core/error.hpp"
 #include "ngrc/core/io.hpp"
 #include "ngrc/experiments/experiments.hpp"
@@ -60,14 +61,21 @@ void check_window(const SettingLocator& at, const ControlMetrics& metrics, int s
 }
 
 // The target and start of a control task or sweep, parsed as the run will.
-void check_task(const SettingLocator& at, const std::string& target, const std::string& start,
-                const Plant& plant, const FeatureSpec& spec) {
+// The plant, features, target and start of a control experiment, checked
+// and made (the training settings checked in between, as before).
+ControlSetup check_task(const SettingLocator& at, const PlantConfig& plant_config,
+                        const FeatureSpec& features, const TrainingSettings& training,
+                        const std::string& target, const std::string& start) {
+  auto plant = plant_config.make(at);
+  FeatureSpec spec = resolve_features(features, *plant, at);
+  training.validate(*plant, spec, at);
   if (target.empty()) {
     fail(at, "target", "required: fixed:N | orbit:P[@J] | seq:v1,v2,... | file:PATH");
   }
-  (void)parse_target(target, plant, spec, at("target"));
+  DesiredTrajectory desired = parse_target(target, *plant, spec, at("target"));
   if (start.empty()) fail(at, "start", "required: fixed:N or comma-separated values");
-  (void)parse_state(start, plant, at("start"));
+  Eigen::VectorXd x0 = parse_state(start, *plant, at("start"));
+  return ControlSetup{std::move(plant), std::move(spec), std::move(desired), std::move(x0)};
 }
 
 }  // namespace
@@ -231,81 +239,88 @@ void PredictionSweepConfig::validate(const SettingLocator& at) const {
 }
 
 void ControlTaskConfig::validate(const SettingLocator& at) const {
-  check_experiment_name(name, at);
-  const auto p = plant.make(at);
-  const FeatureSpec spec = resolve_features(features, *p, at);
-  training.validate(*p, spec, at);
-  check_task(at, target, start, *p, spec);
-  check_list_size(at, "gains", gains.size(), kMaxGains);
-  for (std::size_t j = 0; j < gains.size(); ++j) {
-    if (!std::isfinite(gains[j])) {
-      fail(at, fmt::format("gains[{}]", j), fmt::format("must be finite, got {}", gains[j]));
+  (void)validated_setup(*this, at);
+}
+
+ControlSetup validated_setup(const ControlTaskConfig& config, const SettingLocator& at) {
+  const ControlTaskConfig& c = config;
+  check_experiment_name(c.name, at);
+  ControlSetup setup = check_task(at, c.plant, c.features, c.training, c.target, c.start);
+  check_list_size(at, "gains", c.gains.size(), kMaxGains);
+  for (std::size_t j = 0; j < c.gains.size(); ++j) {
+    if (!std::isfinite(c.gains[j])) {
+      fail(at, fmt::format("gains[{}]", j), fmt::format("must be finite, got {}", c.gains[j]));
     }
   }
-  if (steps < 1 || steps > kMaxRecordedSteps) {
-    fail(at, "steps", fmt::format("must be in 1..{}, got {}", kMaxRecordedSteps, steps));
+  if (c.steps < 1 || c.steps > kMaxRecordedSteps) {
+    fail(at, "steps", fmt::format("must be in 1..{}, got {}", kMaxRecordedSteps, c.steps));
   }
-  if (!std::isfinite(divergence_bound) || !(divergence_bound > 0.0)) {
-    fail(at, "divergence_bound", fmt::format("must be finite and > 0, got {}", divergence_bound));
+  if (!std::isfinite(c.divergence_bound) || !(c.divergence_bound > 0.0)) {
+    fail(at, "divergence_bound", fmt::format("must be finite and > 0, got {}", c.divergence_bound));
   }
   // Every run is recorded whole (closed_loop.hpp): the task keeps gains x
   // (steps + 1) iterations.
-  const long long recorded = static_cast<long long>(gains.size()) * (steps + 1LL);
+  const long long recorded = static_cast<long long>(c.gains.size()) * (c.steps + 1LL);
   if (recorded > kMaxRecordedSteps) {
     fail(at, "steps",
          fmt::format("{} gains x {} recorded iterations = {}, more than the cap of {} per "
                      "control task",
-                     gains.size(), steps + 1LL, recorded, kMaxRecordedSteps));
+                     c.gains.size(), c.steps + 1LL, recorded, kMaxRecordedSteps));
   }
   // The task itself scores nothing over the window; a run shorter than
   // rmse_end simply has no RMSE (ClosedLoopResult::rmse).
-  prefixed(at, "metrics", [&] { metrics.validate(); });
+  prefixed(at, "metrics", [&] { c.metrics.validate(); });
+  return setup;
 }
 
 void NoiseSweepConfig::validate(const SettingLocator& at) const {
-  check_experiment_name(name, at);
-  if (trials < 1 || trials > kMaxTrials) {
-    fail(at, "trials", fmt::format("must be in 1..{}, got {}", kMaxTrials, trials));
+  (void)validated_setup(*this, at);
+}
+
+ControlSetup validated_setup(const NoiseSweepConfig& config, const SettingLocator& at) {
+  const NoiseSweepConfig& c = config;
+  check_experiment_name(c.name, at);
+  if (c.trials < 1 || c.trials > kMaxTrials) {
+    fail(at, "trials", fmt::format("must be in 1..{}, got {}", kMaxTrials, c.trials));
   }
-  const auto p = plant.make(at);
-  const FeatureSpec spec = resolve_features(features, *p, at);
-  training.validate(*p, spec, at);
-  check_task(at, target, start, *p, spec);
-  check_list_size(at, "sigmas", sigmas.size(), kMaxNoiseLevels);
-  for (std::size_t s = 0; s < sigmas.size(); ++s) {
-    if (!std::isfinite(sigmas[s]) || sigmas[s] < 0.0) {
+  ControlSetup setup = check_task(at, c.plant, c.features, c.training, c.target, c.start);
+  check_list_size(at, "sigmas", c.sigmas.size(), kMaxNoiseLevels);
+  for (std::size_t s = 0; s < c.sigmas.size(); ++s) {
+    if (!std::isfinite(c.sigmas[s]) || c.sigmas[s] < 0.0) {
       fail(at, fmt::format("sigmas[{}]", s),
-           fmt::format("must be finite and >= 0, got {}", sigmas[s]));
+           fmt::format("must be finite and >= 0, got {}", c.sigmas[s]));
     }
   }
-  for (auto [key, value] : {std::pair{"k_min", k_min}, std::pair{"k_max", k_max}}) {
+  for (auto [key, value] : {std::pair{"k_min", c.k_min}, std::pair{"k_max", c.k_max}}) {
     if (!std::isfinite(value)) fail(at, key, fmt::format("must be finite, got {}", value));
   }
-  if (!std::isfinite(k_step) || !(k_step > 0.0)) {
-    fail(at, "k_step", fmt::format("must be finite and > 0, got {}", k_step));
+  if (!std::isfinite(c.k_step) || !(c.k_step > 0.0)) {
+    fail(at, "k_step", fmt::format("must be finite and > 0, got {}", c.k_step));
   }
-  if (k_max < k_min) {
+  if (c.k_max < c.k_min) {
     fail(at, "k_max",
-         fmt::format("must be >= k_min ({}), got {}", format_double(k_min), format_double(k_max)));
+         fmt::format("must be >= k_min ({}), got {}", format_double(c.k_min),
+                     format_double(c.k_max)));
   }
-  const long long n_k = grid_count(k_min, k_max, k_step);
+  const long long n_k = grid_count(c.k_min, c.k_max, c.k_step);
   if (n_k > kMaxGains) {
     fail(at, "k_step",
          fmt::format("the K grid {} ... {} in steps of {} has {} points, at most {}",
-                     format_double(k_min), format_double(k_max), format_double(k_step), n_k,
+                     format_double(c.k_min), format_double(c.k_max), format_double(c.k_step), n_k,
                      kMaxGains));
   }
-  if (steps < 1 || steps > kMaxRecordedSteps) {
-    fail(at, "steps", fmt::format("must be in 1..{}, got {}", kMaxRecordedSteps, steps));
+  if (c.steps < 1 || c.steps > kMaxRecordedSteps) {
+    fail(at, "steps", fmt::format("must be in 1..{}, got {}", kMaxRecordedSteps, c.steps));
   }
-  if (!std::isfinite(divergence_bound) || !(divergence_bound > 0.0)) {
-    fail(at, "divergence_bound", fmt::format("must be finite and > 0, got {}", divergence_bound));
+  if (!std::isfinite(c.divergence_bound) || !(c.divergence_bound > 0.0)) {
+    fail(at, "divergence_bound", fmt::format("must be finite and > 0, got {}", c.divergence_bound));
   }
-  if (!std::isfinite(model_error) || model_error < 0.0) {
-    fail(at, "model_error", fmt::format("must be finite and >= 0, got {}", model_error));
+  if (!std::isfinite(c.model_error) || c.model_error < 0.0) {
+    fail(at, "model_error", fmt::format("must be finite and >= 0, got {}", c.model_error));
   }
-  check_window(at, metrics, steps);
-  check_sweep_work(at, trials, static_cast<long long>(sigmas.size()) * n_k);
+  check_window(at, c.metrics, c.steps);
+  check_sweep_work(at, c.trials, static_cast<long long>(c.sigmas.size()) * n_k);
+  return setup;
 }
 
 std::vector<double> NoiseSweepConfig::gains() const {

@@ -18,6 +18,7 @@
 #include <span>
 #include <vector>
 
+#include "control_setup.hpp"
 #include "ngrc/core/batch_closed_loop.hpp"
 #include "ngrc/core/controller.hpp"
 #include "ngrc/core/error.hpp"
@@ -25,16 +26,15 @@
 #include "ngrc/core/random.hpp"
 #include "ngrc/core/train.hpp"
 #include "ngrc/experiments/experiments.hpp"
-#include "ngrc/experiments/target_syntax.hpp"
 
 namespace ngrc {
 
 ControlTaskResult run_control_task(const ControlTaskConfig& config) {
-  config.validate();
-  const auto plant = config.plant.make();
-  const FeatureSpec spec = resolve_features(config.features, *plant);
-  const DesiredTrajectory target = parse_target(config.target, *plant, spec, key_only("target"));
-  const Eigen::VectorXd x0 = parse_state(config.start, *plant, key_only("start"));
+  const ControlSetup setup = validated_setup(config);
+  const auto& plant = setup.plant;
+  const FeatureSpec& spec = setup.spec;
+  const DesiredTrajectory& target = setup.target;
+  const Eigen::VectorXd& x0 = setup.start;
   const std::uint64_t seed = trial_seed(config.seed, config.seed_stream, 0, 0);
   const TrainResult trained =
       train_model(*plant, config.training.options(spec, derive_seed(seed, {0})));
@@ -130,13 +130,13 @@ RunOutcome run_batch(const BatchClosedLoop& batch, std::size_t block, const Mont
 
 NoiseSweepResult run_noise_sweep(const NoiseSweepConfig& config, const MonteCarloOptions& mc_in,
                                  const NoiseSweepEngine& engine) {
-  config.validate();
+  const ControlSetup setup = validated_setup(config);
   mc_in.validate();
   if (engine.block == 0) throw InputError("noise sweep: the batch block must be >= 1");
-  const auto plant = config.plant.make();
-  const FeatureSpec spec = resolve_features(config.features, *plant);
-  const DesiredTrajectory target = parse_target(config.target, *plant, spec, key_only("target"));
-  const Eigen::VectorXd x0 = parse_state(config.start, *plant, key_only("start"));
+  const auto& plant = setup.plant;
+  const FeatureSpec& spec = setup.spec;
+  const DesiredTrajectory& target = setup.target;
+  const Eigen::VectorXd& x0 = setup.start;
   const std::span<const double> start(x0.data(), static_cast<std::size_t>(x0.size()));
   const std::vector<double> gains = config.gains();
   const std::size_t n_k = gains.size();
