@@ -14,10 +14,7 @@ Controller::Controller(Model model, Eigen::MatrixXd gain, ControllerOptions opti
     : model_(std::move(model)), options_(options), k_(std::move(gain)) {
   check_gain(model_, k_);
   invert_control_weights(model_);
-  increment_ = model_.spec().increment;
-  const int d_out = model_.spec().output_dim();
-  f_hat_.assign(static_cast<std::size_t>(d_out), 0.0);
-  residual_.assign(static_cast<std::size_t>(d_out), 0.0);
+  take_model_form();
 }
 
 void Controller::reset(const Model& model, const Eigen::MatrixXd& gain) {
@@ -27,10 +24,14 @@ void Controller::reset(const Model& model, const Eigen::MatrixXd& gain) {
   // shapes reuse it.
   model_ = model;
   k_ = gain;
+  take_model_form();
+}
+
+void Controller::take_model_form() {
   increment_ = model_.spec().increment;
-  const int d_out = model_.spec().output_dim();
-  f_hat_.assign(static_cast<std::size_t>(d_out), 0.0);
-  residual_.assign(static_cast<std::size_t>(d_out), 0.0);
+  const auto d_out = static_cast<std::size_t>(model_.spec().output_dim());
+  f_hat_.assign(d_out, 0.0);
+  residual_.assign(d_out, 0.0);
 }
 
 void Controller::check_gain(const Model& model, const Eigen::MatrixXd& gain) {

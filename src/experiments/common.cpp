@@ -60,7 +60,6 @@ void check_window(const SettingLocator& at, const ControlMetrics& metrics, int s
   }
 }
 
-// The target and start of a control task or sweep, parsed as the run will.
 // The plant, features, target and start of a control experiment, checked
 // and made (the training settings checked in between, as before).
 ControlSetup check_task(const SettingLocator& at, const PlantConfig& plant_config,
@@ -242,8 +241,7 @@ void ControlTaskConfig::validate(const SettingLocator& at) const {
   (void)validated_setup(*this, at);
 }
 
-ControlSetup validated_setup(const ControlTaskConfig& config, const SettingLocator& at) {
-  const ControlTaskConfig& c = config;
+ControlSetup validated_setup(const ControlTaskConfig& c, const SettingLocator& at) {
   check_experiment_name(c.name, at);
   ControlSetup setup = check_task(at, c.plant, c.features, c.training, c.target, c.start);
   check_list_size(at, "gains", c.gains.size(), kMaxGains);
@@ -277,8 +275,7 @@ void NoiseSweepConfig::validate(const SettingLocator& at) const {
   (void)validated_setup(*this, at);
 }
 
-ControlSetup validated_setup(const NoiseSweepConfig& config, const SettingLocator& at) {
-  const NoiseSweepConfig& c = config;
+ControlSetup validated_setup(const NoiseSweepConfig& c, const SettingLocator& at) {
   check_experiment_name(c.name, at);
   if (c.trials < 1 || c.trials > kMaxTrials) {
     fail(at, "trials", fmt::format("must be in 1..{}, got {}", kMaxTrials, c.trials));

@@ -8,6 +8,7 @@
 #include <array>
 #include <bit>
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -161,17 +162,34 @@ TEST(Model, PerturbedAddsGaussianErrorOnceAndReproducibly) {
   EXPECT_NE(keep_u.state_weights(), m.state_weights());
 }
 
-TEST(Model, PerturbInPlaceIsPerturbedBitForBit) {
-  const Model m = henon_model();
+TEST(Model, PerturbAddsOneDrawPerWeightRowByRow) {
+  // Sec. VI C: W + dW, dW_jk = sigma z with z from the stream, row by row,
+  // W_u's entries skipped when they are kept. The reference draws by hand;
+  // two outputs, so that the order of rows and columns matters.
+  FeatureSpec two_outputs;
+  two_outputs.outputs = {0, 1};
+  Eigen::MatrixXd w2(2, 7);
+  w2 << 1.0, 1.0, 0.0, 1.0, -1.4, 0.0, 0.0, 0.0, 0.0, 0.3, 0.0, 0.0, 0.0, 0.0;
+  const Model m(two_outputs, w2, kNames, {});
   for (const bool with_u : {true, false}) {
+    ngrc::Rng reference(11);
+    Model::RowMatrix expected = m.weights();
+    for (Eigen::Index r = 0; r < expected.rows(); ++r) {
+      for (Eigen::Index c = 0; c < expected.cols(); ++c) {
+        if (c >= m.spec().control_dim || with_u) expected(r, c) += 0.05 * reference.normal();
+      }
+    }
     ngrc::Rng a(11);
     ngrc::Rng b(11);
     const Model copy = m.perturbed(0.05, a, with_u);
     Model in_place = m;
     in_place.perturb(0.05, b, with_u);
-    EXPECT_EQ(in_place.weights(), copy.weights());
-    EXPECT_NE(in_place.weights(), m.weights());
-    EXPECT_EQ(a.next(), b.next());  // the same number of draws
+    EXPECT_EQ(in_place.weights(), expected);
+    EXPECT_EQ(copy.weights(), expected);
+    EXPECT_EQ(in_place.weights()(1, 0) == m.weights()(1, 0), !with_u);
+    const std::uint64_t after = a.next();  // exactly one draw per perturbed weight
+    EXPECT_EQ(after, reference.next());
+    EXPECT_EQ(b.next(), after);
     EXPECT_EQ(in_place.feature_names(), m.feature_names());
     EXPECT_EQ(in_place.spec(), m.spec());
   }

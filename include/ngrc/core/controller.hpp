@@ -70,6 +70,8 @@ class Controller {
   // W_u^+ into pinv_ and kappa(W_u) into condition_, or InputError for a W_u
   // too small or too ill-conditioned to act through (then neither changes).
   void invert_control_weights(const Model& model);
+  // increment_ and the d_out scratch of compute() from model_.
+  void take_model_form();
 
   Model model_;
   ControllerOptions options_;
