@@ -10,6 +10,8 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
+#include <cstddef>
 
 namespace ngrc::fixed_order {
 
@@ -29,6 +31,36 @@ inline double dot(const double* x, const double* y, Eigen::Index len) {
   }
   for (; i < len; ++i) s0 += x[i] * y[i];
   return (s0 + s1) + (s2 + s3);
+}
+
+/// out[l] = dot(x, V(:, l), len) for every lane l < L, bit for bit, with the
+/// len x L matrix V given by rows (rows[i L + l] = V(i, l)): lane l keeps
+/// dot's four partial sums and adds x_i V(i, l) in dot's order, so the lane
+/// loops vectorise across l. N is len at compile time (Eigen::Dynamic: read
+/// len), which unrolls a short len with the sums in registers.
+template <int N, std::size_t L>
+inline void dot_lanes(const double* x, const double* rows, Eigen::Index len,
+                      std::array<double, L>& out) {
+  const Eigen::Index count = N == Eigen::Dynamic ? len : N;
+  constexpr auto kStride = static_cast<Eigen::Index>(L);
+  std::array<std::array<double, L>, 4> part{};
+  Eigen::Index i = 0;
+  for (; i + 4 <= count; i += 4) {
+    for (std::size_t p = 0; p < 4; ++p) {
+      const Eigen::Index ip = i + static_cast<Eigen::Index>(p);
+      const double xi = x[ip];
+      const double* row = rows + ip * kStride;
+      for (std::size_t l = 0; l < L; ++l) part[p][l] += xi * row[l];
+    }
+  }
+  for (; i < count; ++i) {
+    const double xi = x[i];
+    const double* row = rows + i * kStride;
+    for (std::size_t l = 0; l < L; ++l) part[0][l] += xi * row[l];
+  }
+  for (std::size_t l = 0; l < L; ++l) {
+    out[l] = (part[0][l] + part[1][l]) + (part[2][l] + part[3][l]);
+  }
 }
 
 /// sum_i x_i^2 for i < len, in dot's order.

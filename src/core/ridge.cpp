@@ -589,6 +589,10 @@ const std::vector<double>& alpha_grid(double lo, double step, int n) {
 
 }  // namespace
 
+// Lanes of the alpha search's fixed-order test projection (one per singular
+// vector; the paper's spec has 7).
+constexpr std::size_t kProjectionLanes = 8;
+
 // The training side of select_alpha (ridge.hpp): the rank-revealing QR of
 // fit_ridge at alpha = 0, O_train^T P = Q R (its rank, kappa_1 and weights,
 // bit for bit), then the SVD of the small factor, R P^T = U_r S V^T (square
@@ -619,6 +623,9 @@ struct AlphaSearchFactor::Impl {
   Eigen::VectorXd s;
   Eigen::MatrixXd v;
   Eigen::MatrixXd c;  // U^T Y^T, r x d
+  // V^T with zero rows below it (kProjectionLanes x n), for the fixed-order
+  // test projection of search(); set when r <= kProjectionLanes.
+  Eigen::MatrixXd v_rows;
   double tiny = 0.0;  // singular values at or below it count as zero at alpha = 0
   bool full_rank = false;
 
@@ -705,6 +712,10 @@ struct AlphaSearchFactor::Impl {
                ? s(0) * static_cast<double>(std::max(n, m)) * std::numeric_limits<double>::epsilon()
                : 0.0;
     full_rank = r == n && (r == 0 || s(r - 1) > tiny);
+    if (fixed_order_design(n) && r <= static_cast<Eigen::Index>(kProjectionLanes)) {
+      v_rows = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(kProjectionLanes), n);
+      v_rows.topRows(r) = v.transpose();
+    }
   }
 };
 
@@ -773,10 +784,40 @@ AlphaSearchResult AlphaSearchFactor::search(const Eigen::MatrixXd& test_features
   Eigen::MatrixXd r_b;  // its first k_b rows: R_b on and above the diagonal
   Eigen::VectorXd s_b(r);
   if (fixed) {
-    for (Eigen::Index j = 0; j < r; ++j) {
+    // b(t, j) = fixed_order::dot(O_test(:, t), V(:, j), n). Up to
+    // kProjectionLanes singular vectors, all j of one t at once
+    // (fixed_order::dot_lanes on V^T padded with zero lanes, the same bits),
+    // n = 4, 7 and 10 unrolled at compile time.
+    if (r <= static_cast<Eigen::Index>(kProjectionLanes)) {
+      const double* vr = f.v_rows.data();
+      // c with zero rows below it, one lane per singular vector.
+      Eigen::Matrix<double, static_cast<int>(kProjectionLanes), Eigen::Dynamic> c_lanes =
+          Eigen::Matrix<double, static_cast<int>(kProjectionLanes), Eigen::Dynamic>::Zero(
+              static_cast<Eigen::Index>(kProjectionLanes), d_out);
+      c_lanes.topRows(r) = c;
+      std::array<double, kProjectionLanes> bt{};
       for (Eigen::Index t = 0; t < m_te; ++t) {
-        const double bt = fixed_order::dot(test_features.col(t).data(), v.col(j).data(), n);
-        for (Eigen::Index q = 0; q < d_out; ++q) bc(q * m_te + t, j) = bt * c(j, q);
+        const double* x = test_features.col(t).data();
+        switch (n) {
+          case 4: fixed_order::dot_lanes<4>(x, vr, n, bt); break;
+          case 7: fixed_order::dot_lanes<7>(x, vr, n, bt); break;
+          case 10: fixed_order::dot_lanes<10>(x, vr, n, bt); break;
+          default: fixed_order::dot_lanes<Eigen::Dynamic>(x, vr, n, bt); break;
+        }
+        for (Eigen::Index q = 0; q < d_out; ++q) {
+          std::array<double, kProjectionLanes> scaled{};
+          for (std::size_t l = 0; l < kProjectionLanes; ++l) scaled[l] = bt[l] * c_lanes(l, q);
+          double* out = bc.data() + q * m_te + t;
+          for (Eigen::Index j = 0; j < r; ++j)
+            out[j * bc.rows()] = scaled[static_cast<std::size_t>(j)];
+        }
+      }
+    } else {
+      for (Eigen::Index j = 0; j < r; ++j) {
+        for (Eigen::Index t = 0; t < m_te; ++t) {
+          const double bt = fixed_order::dot(test_features.col(t).data(), v.col(j).data(), n);
+          for (Eigen::Index q = 0; q < d_out; ++q) bc(q * m_te + t, j) = bt * c(j, q);
+        }
       }
     }
     PivotedQr qr_b;

@@ -22,3 +22,7 @@ foreach(source ${sources})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
     PROPERTIES TIMEOUT 120 ENVIRONMENT "RC_PARAMS=${NGRC_PROPERTY_RC_PARAMS}")
 endforeach()
+
+# fixed_order.hpp is internal to ngrc::core (src/core): its property test reads
+# it from there.
+target_include_directories(fixed_order_property_test PRIVATE ${PROJECT_SOURCE_DIR}/src/core)
