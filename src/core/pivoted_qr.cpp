@@ -21,8 +21,13 @@ inline double norm(const double* x, Eigen::Index len) {
 }
 
 // H = I - tau v v^T with v = [1; essential] (len - 1 essential values)
-// applied to the column b (len values): w = v^T b, b -= (tau w) v.
-inline void apply_reflector(double tau, const double* essential, double* b, Eigen::Index len) {
+// applied to the column b (len values): w = v^T b, b -= (tau w) v. The
+// reflector and the column never overlap (another column of the factor, or
+// another matrix), which __restrict tells the compiler: the update of b
+// vectorises without a run-time overlap test. Its entries are independent,
+// so the bits do not depend on how it is vectorised.
+inline void apply_reflector(double tau, const double* __restrict essential, double* __restrict b,
+                            Eigen::Index len) {
   const double w = b[0] + dot(essential, b + 1, len - 1);
   const double tw = tau * w;
   b[0] -= tw;
