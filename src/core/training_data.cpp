@@ -376,11 +376,18 @@ void TrainingDataGenerator::generate(Rng& rng, TrainingData& out) {
     for (;;) {
       region_.sample(rng, x_);
       bool escaped = false;
-      for (int k = 0; k < ds; ++k) kept.states(0, k) = x_[static_cast<std::size_t>(k)];
+      // Column-major (steps + 1) x ds states and steps x du controls, written
+      // through pointers taken once (the step is a call; Eigen's indexing
+      // would reload the matrices' data and sizes after each one).
+      double* const states = kept.states.data();
+      double* const controls = kept.controls.data();
+      for (int k = 0; k < ds; ++k) states[k * (steps + 1)] = x_[static_cast<std::size_t>(k)];
       for (Eigen::Index i = 0; i < steps && !escaped; ++i) {
         escaped = step(rng);
-        for (int k = 0; k < du; ++k) kept.controls(i, k) = u_[static_cast<std::size_t>(k)];
-        for (int k = 0; k < ds; ++k) kept.states(i + 1, k) = next_[static_cast<std::size_t>(k)];
+        for (int k = 0; k < du; ++k) controls[i + k * steps] = u_[static_cast<std::size_t>(k)];
+        for (int k = 0; k < ds; ++k) {
+          states[i + 1 + k * (steps + 1)] = next_[static_cast<std::size_t>(k)];
+        }
         x_.swap(next_);
       }
       if (!escaped) break;
