@@ -631,12 +631,27 @@ void BatchClosedLoop::Impl::run_block(std::span<const std::size_t> slot_ids,
         }
       }
     }
-    // Process noise (advance): component by component from each lane's stream.
-    for (std::size_t l = 0; l < n; ++l) {
-      if (noisy[l] == 0 || alive[l] == 0) continue;
-      for (int k = 0; k < ds; ++k) {
-        const double s = sigma[static_cast<std::size_t>(k) * n + l];
-        if (s != 0.0) next[static_cast<std::size_t>(k) * n + l] += rng[l].normal(s);
+    // Process noise (advance): component by component from each lane's stream
+    // (the Henon map's two components written out, the same draws in the
+    // same order).
+    if (henon) {
+      double* n0 = next.data();
+      double* n1 = next.data() + n;
+      const double* sigma0 = sigma.data();
+      const double* sigma1 = sigma.data() + n;
+      for (std::size_t l = 0; l < n; ++l) {
+        if (noisy[l] == 0 || alive[l] == 0) continue;
+        Rng& stream = rng[l];
+        if (sigma0[l] != 0.0) n0[l] += stream.normal(sigma0[l]);
+        if (sigma1[l] != 0.0) n1[l] += stream.normal(sigma1[l]);
+      }
+    } else {
+      for (std::size_t l = 0; l < n; ++l) {
+        if (noisy[l] == 0 || alive[l] == 0) continue;
+        for (int k = 0; k < ds; ++k) {
+          const double s = sigma[static_cast<std::size_t>(k) * n + l];
+          if (s != 0.0) next[static_cast<std::size_t>(k) * n + l] += rng[l].normal(s);
+        }
       }
     }
     // Divergence: |v| <= bound fails for NaN, inf and beyond the bound. A

@@ -52,7 +52,8 @@ struct Case {
 };
 
 // `n` random cells of `plant` with `spec`: gains uniform in [-k_max, k_max]
-// times the identity, sigma_d from {0, 1e-5, ..., 1e-1}, half the models
+// times the identity, sigma_d from {0, 1e-5, ..., 1e-1} (on some cells not
+// on one of the first two components), half the models
 // perturbed by N(0, 1e-2) (W_u included).
 Case make_case(const std::string& plant_name, FeatureSpec spec,
                std::vector<DesiredTrajectory> targets, int n, double k_max, std::uint64_t seed) {
@@ -75,8 +76,13 @@ Case make_case(const std::string& plant_name, FeatureSpec spec,
     if (rng.uniform() < 0.5) model = model.perturbed(1e-2, rng, true);
     const double k = rng.uniform(-k_max, k_max);
     const double s = sigmas[static_cast<int>(rng.uniform() * 6.0)];
-    c.cells.push_back({model, k * Eigen::MatrixXd::Identity(d_out, d_out),
-                       std::vector<double>(static_cast<std::size_t>(spec.state_dim), s),
+    // Noise on every component, or (a third of the cells each) not on the
+    // first or not on the second: a component's draw must come from its own
+    // sigma, in component order.
+    std::vector<double> sigma(static_cast<std::size_t>(spec.state_dim), s);
+    const auto quiet = static_cast<std::size_t>(rng.uniform() * 3.0);
+    if (quiet > 0 && quiet <= sigma.size()) sigma[quiet - 1] = 0.0;
+    c.cells.push_back({model, k * Eigen::MatrixXd::Identity(d_out, d_out), sigma,
                        ngrc::derive_seed(seed, {static_cast<std::uint64_t>(t), 1}),
                        static_cast<int>(rng.uniform() * static_cast<double>(c.targets.size()))});
   }
