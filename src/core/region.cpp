@@ -47,6 +47,12 @@ Region Region::polygon(std::vector<Vertex> vertices, std::vector<double> rest_lo
   r.lower_.insert(r.lower_.end(), rest_lower.begin(), rest_lower.end());
   r.upper_.insert(r.upper_.end(), rest_upper.begin(), rest_upper.end());
   r.vertices_ = std::move(vertices);
+  const std::size_t n = r.vertices_.size();
+  for (std::size_t i = 0, j = n - 1; i < n; j = i++) {
+    const Vertex& a = r.vertices_[i];
+    const Vertex& b = r.vertices_[j];
+    r.edges_.push_back({a.x, a.y, b.y, b.x - a.x, b.y - a.y});
+  }
   return r;
 }
 
@@ -61,18 +67,19 @@ bool Region::contains(std::span<const double> x) const {
   for (std::size_t k = 2; k < x.size(); ++k) {
     if (!(x[k] >= lower_[k] && x[k] <= upper_[k])) return false;
   }
-  // Even-odd ray casting along +x.
+  // Even-odd ray casting along +x: the edges that straddle py, crossed
+  // where the ray meets them, x_cross = a.x + (py - a.y) (b.x - a.x) /
+  // (b.y - a.y). Without branches: x_cross is computed for every edge (inf
+  // or NaN for one that does not straddle, and then not used), so the test
+  // does not depend on predicting which edges straddle the point.
   const double px = x[0];
   const double py = x[1];
   bool inside = false;
-  const std::size_t n = vertices_.size();
-  for (std::size_t i = 0, j = n - 1; i < n; j = i++) {
-    const Vertex& a = vertices_[i];
-    const Vertex& b = vertices_[j];
-    if ((a.y > py) != (b.y > py)) {
-      const double x_cross = a.x + (py - a.y) * (b.x - a.x) / (b.y - a.y);
-      if (px < x_cross) inside = !inside;
-    }
+  for (const Edge& e : edges_) {
+    const bool straddles = (e.ay > py) != (e.by > py);
+    const double x_cross = e.ax + (py - e.ay) * e.dx / e.dy;
+    const bool crossed = px < x_cross;
+    inside = inside != (straddles & crossed);
   }
   return inside;
 }

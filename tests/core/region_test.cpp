@@ -139,6 +139,75 @@ TEST(HenonTrappingRegion, SamplesUniformlyInside) {
   EXPECT_NEAR(my / kDraws, cy, 5.0 * 0.3 / std::sqrt(kDraws));
 }
 
+// ---- other polygons ------------------------------------------------------------
+
+// A U: the square [0, 3]^2 less the notch [1, 2] x [1, 3], so it is not
+// convex and has horizontal edges (y = 0, 1 and 3).
+Region u_shape() {
+  return Region::polygon({{0, 0}, {3, 0}, {3, 3}, {2, 3}, {2, 1}, {1, 1}, {1, 3}, {0, 3}});
+}
+
+TEST(PolygonRegion, NonConvexWithHorizontalEdges) {
+  const Region r = u_shape();
+  EXPECT_TRUE(contains(r, 0.5, 2.0));   // left arm
+  EXPECT_TRUE(contains(r, 2.5, 2.0));   // right arm
+  EXPECT_TRUE(contains(r, 1.5, 0.5));   // the base
+  EXPECT_FALSE(contains(r, 1.5, 2.0));  // the notch
+  EXPECT_FALSE(contains(r, 3.5, 0.5));  // right of the box
+  EXPECT_FALSE(contains(r, -0.5, 0.5));
+  EXPECT_FALSE(contains(r, 1.5, 3.5));  // above
+  // On the level of the notch's floor, y = 1, in the left arm: the ray
+  // along +x crosses the edges at x = 1, 2 and 3 (the horizontal edge of the
+  // floor does not count), three crossings: inside.
+  EXPECT_TRUE(contains(r, 0.5, 1.0));
+  // NaN in either coordinate is outside.
+  EXPECT_FALSE(contains(r, std::nan(""), 0.5));
+  EXPECT_FALSE(contains(r, 0.5, std::nan("")));
+}
+
+// The even-odd rule as written in the textbooks: for each edge that
+// straddles the ray's y, the x where the ray meets it, one branch each.
+bool naive_contains(const std::vector<Region::Vertex>& v, double px, double py) {
+  bool inside = false;
+  for (std::size_t i = 0, j = v.size() - 1; i < v.size(); j = i++) {
+    if ((v[i].y > py) != (v[j].y > py)) {
+      const double x_cross = v[i].x + (py - v[i].y) * (v[j].x - v[i].x) / (v[j].y - v[i].y);
+      if (px < x_cross) inside = !inside;
+    }
+  }
+  return inside;
+}
+
+// Region::contains (branch-free, on precomputed edges) gives the textbook
+// rule's answer on random polygons of 3 to 12 vertices on a grid of
+// quarters, many edges horizontal or vertical, and on points of that grid
+// and of the grid shifted by an eighth: y ties with the vertices, points on
+// the edges and exact crossings included.
+TEST(PolygonRegion, ContainsIsTheEvenOddRuleOnRandomPolygons) {
+  ngrc::Rng rng(20261222);
+  const auto quarter = [&] { return std::floor(rng.uniform(-8.0, 8.0)) / 4.0; };
+  int inside = 0;
+  int points = 0;
+  for (int poly = 0; poly < 200; ++poly) {
+    std::vector<Region::Vertex> v(3 + static_cast<std::size_t>(rng.uniform() * 10.0));
+    for (auto& p : v) p = {quarter(), quarter()};
+    const Region r = Region::polygon(v);
+    for (int k = 0; k < 200; ++k) {
+      const double shift = k % 2 == 0 ? 0.0 : 0.125;
+      const double px = quarter() + shift;
+      const double py = quarter() + shift;
+      const bool expected = naive_contains(v, px, py);
+      ASSERT_EQ(contains(r, px, py), expected)
+          << "polygon " << poly << ", point " << px << ", " << py;
+      inside += expected ? 1 : 0;
+      ++points;
+    }
+  }
+  // Both answers were exercised.
+  EXPECT_GT(inside, points / 20);
+  EXPECT_LT(inside, points - points / 20);
+}
+
 // ---- boxes -------------------------------------------------------------------
 
 TEST(BoxRegion, ContainsIsClosedAndSamplesInside) {

@@ -42,7 +42,17 @@ class Region {
   void sample(Rng& rng, std::span<double> out) const;
 
  private:
+  // Edge k joins vertex k (a) to vertex k - 1 (b, cyclically), with
+  // dx = b.x - a.x and dy = b.y - a.y: what contains() reads of it.
+  struct Edge {
+    double ax;
+    double ay;
+    double by;
+    double dx;
+    double dy;
+  };
   std::vector<Vertex> vertices_;
+  std::vector<Edge> edges_;
   std::vector<double> lower_;
   std::vector<double> upper_;
 };
