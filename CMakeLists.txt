@@ -56,6 +56,7 @@ find_package(TBB REQUIRED)
 find_package(CLI11 REQUIRED)
 # Plants and features from equations (ngrc::core, linked privately).
 find_package(muparser REQUIRED)
+find_package(Threads REQUIRED)
 
 # The git hash is recorded in every run.json; it is resolved at configure time.
 execute_process(COMMAND git rev-parse --short=12 HEAD

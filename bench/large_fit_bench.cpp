@@ -5,7 +5,8 @@
 // attractor. Features c, the 40 states and their 820 quadratic monomials
 // (861), targets the 40 next states: the design O^T is M x 861.
 //
-// BM_Lorenz96Fit is fit_ridge (blocked for designs this size). The
+// BM_Lorenz96Fit is fit_ridge (blocked for designs this size), and
+// BM_Lorenz96FitThreads the same on a taller design on 1 and 2 threads. The
 // reference kernels in the same run: the pivoted QR of the whole design as
 // the small fit does it (ColPivHouseholderQR of a transposed copy, what
 // fit_ridge did for every size before issue 9), and Eigen's blocked
@@ -93,6 +94,30 @@ void BM_Lorenz96Fit(benchmark::State& state) {
   set_counters(state, data);
 }
 BENCHMARK(BM_Lorenz96Fit)->Arg(10'000)->Unit(benchmark::kMillisecond);
+
+// The same fit of designs tall enough for 4 chunks (blocked_fit_chunks:
+// M >= 32 n), among them the issue's 10^5 samples, on 1 and on 2 threads
+// (set_fit_threads): the same bits, and the wall time of the chunks divided
+// between the threads. Real time, since the chunks run on threads of their
+// own.
+void BM_Lorenz96FitThreads(benchmark::State& state) {
+  const auto& data = lorenz96_design(state.range(0));
+  ngrc::set_fit_threads(static_cast<int>(state.range(1)));
+  for (auto _ : state) {
+    const auto fit = ngrc::fit_ridge(data.features, data.targets, 0.0);
+    if (!fit.ok()) state.SkipWithError("fit failed");
+    benchmark::DoNotOptimize(fit.weights.data());
+  }
+  ngrc::set_fit_threads(1);
+  set_counters(state, data);
+}
+BENCHMARK(BM_Lorenz96FitThreads)
+    ->Args({40'000, 1})
+    ->Args({40'000, 2})
+    ->Args({100'000, 1})
+    ->Args({100'000, 2})
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
 
 // Reference: the small fit's pivoted QR on the whole design (the pre-issue-9
 // fit_ridge at every size): transposed copy, ColPivHouseholderQR, solve.

@@ -100,6 +100,7 @@ int run_control(const ControlFlags& flags, Context& ctx) {
 
   // --- Train (Sec. VI A) unless a model was loaded.
   if (train_options) {
+    flags.train.apply_threads();
     TrainResult trained = train_or_throw(*plant, *train_options, ctx.err);
     learned.emplace(std::move(*trained.model));
   }

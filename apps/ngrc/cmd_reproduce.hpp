@@ -5,13 +5,10 @@
 #include <string>
 
 #include "cli.hpp"
+#include "common_options.hpp"
 #include "paper/reproduce.hpp"
 
 namespace ngrc::cli {
-
-/// The most worker threads a run may ask for (--threads): far more than any
-/// machine this runs on, and few enough that TBB can make them.
-inline constexpr int kMaxThreads = 1024;
 
 /// --threads N, 0..kMaxThreads (0: all hardware threads).
 CLI::Option* add_threads_option(CLI::App& cmd, int& threads);

@@ -149,6 +149,7 @@ int run_train(const TrainCommandFlags& flags, Context& ctx) {
   if (!from_data && flags.controls_option->count() > 0) {
     throw InputError("--controls names data columns and needs --data (recorded data to train on)");
   }
+  flags.train.apply_threads();
   std::unique_ptr<Plant> plant;
   TrainResult result;
   if (from_data) {

@@ -8,6 +8,7 @@
 #include "ngrc/core/error.hpp"
 #include "ngrc/core/io.hpp"
 #include "ngrc/core/plants/flow.hpp"
+#include "ngrc/core/ridge.hpp"
 
 namespace ngrc::cli {
 
@@ -391,6 +392,11 @@ void TrainFlags::add(CLI::App& cmd, std::string noise_flag_name, const std::stri
                              "warn when the held-out one-step NRMSE exceeds this (or the NRMSE "
                              "the training noise explains, if larger)")
                         ->type_name("NRMSE"));
+  options.push_back(add_int(cmd, "--threads", threads, Number::integer(0, kMaxThreads),
+                            "threads of a large fit (a design of 2^20 values or more, cut into "
+                            "up to 4 chunks of rows); the model is the same for every count (0: "
+                            "all hardware threads)")
+                        ->type_name("N"));
   const Number alpha = Number::real(kNonNegative).or_word("auto");
   options.push_back(cmd.add_option_function<std::string>(
                            "--alpha",
@@ -404,6 +410,10 @@ void TrainFlags::add(CLI::App& cmd, std::string noise_flag_name, const std::stri
                         ->check(alpha.validator())
                         ->type_name("ALPHA|auto")
                         ->default_str("0"));
+}
+
+void TrainFlags::apply_threads() const {
+  set_fit_threads(threads);
 }
 
 TrainOptions TrainFlags::resolve(const Plant& plant, FeatureSpec features) const {

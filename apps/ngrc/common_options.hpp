@@ -114,9 +114,14 @@ struct FeatureFlags {
   [[nodiscard]] FeatureSpec apply(FeatureSpec spec) const;
 };
 
+/// The most worker threads a command may ask for (--threads): far more than
+/// any machine this runs on, and few enough that TBB can make them.
+inline constexpr int kMaxThreads = 1024;
+
 /// --points, --test-points, --seed, the training-noise flag, --sigma-u,
-/// --on-escape, --box-lower, --box-upper, --nrmse-warn, --alpha. `noise_flag` is "--noise" in
-/// `train` and "--train-noise" in `control` (where --noise is the process noise during control).
+/// --on-escape, --box-lower, --box-upper, --nrmse-warn, --threads, --alpha. `noise_flag` is
+/// "--noise" in `train` and "--train-noise" in `control` (where --noise is the process noise during
+/// control).
 struct TrainFlags {
   /// The options the flags fill (features are set by resolve()).
   TrainOptions given;
@@ -124,6 +129,8 @@ struct TrainFlags {
   std::string noise_flag = "--noise";
   CLI::Option* seed_option = nullptr;
   CLI::Option* test_points_option = nullptr;
+  /// --threads of a large fit (set_fit_threads; 0: all hardware threads).
+  int threads = 0;
   /// The flags that only make sense when training (not --seed).
   std::vector<CLI::Option*> options;
 
@@ -131,6 +138,8 @@ struct TrainFlags {
   void add(CLI::App& cmd, std::string noise_flag_name, const std::string& seed_help);
   [[nodiscard]] std::uint64_t seed() const { return given.seed; }
   [[nodiscard]] TrainOptions resolve(const Plant& plant, FeatureSpec features) const;
+  /// Gives --threads to the fits of this process (set_fit_threads).
+  void apply_threads() const;
 };
 
 /// --u-min, --u-max, --u-rate: actuator limits (actuator_limits.hpp), each one

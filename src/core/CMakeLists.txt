@@ -2,7 +2,8 @@
 # but is used header-only and privately, so it never reaches a consumer's link
 # line or its find_package calls. muparser compiles expressions (expression.cpp)
 # and is linked privately: no public header names it, but a static ngrc_core
-# still needs it on the consumer's link line (ngrcConfig.cmake finds it).
+# still needs it on the consumer's link line (ngrcConfig.cmake finds it), as
+# it does Threads (the blocked fit's chunks, ridge.cpp).
 file(GLOB_RECURSE NGRC_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 # The built-in plants: one file src/core/plants/<id>.cpp each, ending with
 # NGRC_BUILTIN_PLANT(<id>, ...) (see plant.hpp). The generated builtin_plants.cpp
@@ -39,7 +40,7 @@ target_include_directories(ngrc_core PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(ngrc_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE $<BUILD_INTERFACE:fmt::fmt-header-only> muparser::muparser)
+  PRIVATE $<BUILD_INTERFACE:fmt::fmt-header-only> muparser::muparser Threads::Threads)
 # Only io.cpp sees the version and hash, so a new commit recompiles one file.
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/io.cpp PROPERTIES COMPILE_DEFINITIONS
   "NGRC_VERSION=\"${PROJECT_VERSION}\";NGRC_GIT_HASH=\"${NGRC_GIT_HASH}\";NGRC_ARCH=\"${NGRC_ARCH}\"")

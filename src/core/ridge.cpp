@@ -6,8 +6,13 @@
 #include <Eigen/SVD>
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
+#include <exception>
+#include <functional>
 #include <limits>
+#include <thread>
+#include <vector>
 
 #include "fixed_order.hpp"
 #include "ngrc/core/error.hpp"
@@ -441,42 +446,118 @@ void RidgeWorkspace::fit(const Eigen::MatrixXd& features, const Eigen::MatrixXd&
 
 namespace {
 
-// The rows of the stacked design streamed through a blocked Householder QR
+// Runs task(k) for k = 0 .. count - 1 on up to `threads` threads: thread w
+// takes k = w, w + workers, ... The tasks write disjoint results, so the
+// outcome does not depend on the thread count. The first exception of a task
+// is rethrown here, after every thread has ended.
+void run_tasks(Eigen::Index count, int threads, const std::function<void(Eigen::Index)>& task) {
+  const Eigen::Index workers = std::min<Eigen::Index>(std::max(threads, 1), count);
+  if (workers <= 1) {
+    for (Eigen::Index k = 0; k < count; ++k) task(k);
+    return;
+  }
+  std::vector<std::exception_ptr> errors(static_cast<std::size_t>(workers));
+  const auto work = [&](Eigen::Index w) {
+    try {
+      for (Eigen::Index k = w; k < count; k += workers) task(k);
+    } catch (...) {
+      errors[static_cast<std::size_t>(w)] = std::current_exception();
+    }
+  };
+  {
+    std::vector<std::jthread> pool;
+    pool.reserve(static_cast<std::size_t>(workers - 1));
+    for (Eigen::Index w = 1; w < workers; ++w) pool.emplace_back(work, w);
+    work(0);
+  }  // joined
+  for (const auto& error : errors) {
+    if (error) std::rethrow_exception(error);
+  }
+}
+
+// [R | Q^T B] (n x (n + d)) of rows [first, end) of the stacked
+// [A | B] = [O^T Y^T; sqrt(alpha) I 0], streamed in blocks of `block` rows
+// through `work`, (n + block) x (n + d): its first n rows hold [R | Q^T B] of
+// the rows so far, the rest the next block. The blocked Householder QR of
+// `work`, in place, gives the [R | Q^T B] of all rows so far in its first n
+// rows: the reflectors of the columns of B touch rows >= n only. The first
+// block is factored alone (there is no R above it yet).
+void stream_rows(const Eigen::MatrixXd& features, const Eigen::MatrixXd& targets, double root_alpha,
+                 Eigen::Index first, Eigen::Index end, Eigen::Index block, Eigen::MatrixXd& work,
+                 Eigen::Ref<Eigen::MatrixXd> out) {
+  const Eigen::Index n = features.rows();
+  const Eigen::Index m = features.cols();
+  const Eigen::Index d = targets.rows();
+  if (first >= end) {
+    out.setZero();
+    return;
+  }
+  work.resize(n + std::min(block, end - first), n + d);
+  for (Eigen::Index start = first; start < end; start += block) {
+    const Eigen::Index count = std::min(block, end - start);
+    const Eigen::Index top = start == first ? 0 : n;  // rows of R above the block
+    auto next = work.middleRows(top, count);
+    const Eigen::Index samples = std::clamp<Eigen::Index>(m - start, 0, count);
+    next.topLeftCorner(samples, n) = features.middleCols(start, samples).transpose();
+    next.topRightCorner(samples, d) = targets.middleCols(start, samples).transpose();
+    if (samples < count) {  // rows of sqrt(alpha) I
+      next.bottomRows(count - samples).setZero();
+      for (Eigen::Index i = samples; i < count; ++i) next(i, start + i - m) = root_alpha;
+    }
+    Eigen::Ref<Eigen::MatrixXd> stacked = work.topRows(top + count);
+    const Eigen::HouseholderQR<Eigen::Ref<Eigen::MatrixXd>> qr(stacked);
+    if (top == 0 && count < n) work.middleRows(count, n - count).setZero();  // R is count x n
+    work.topLeftCorner(n, n).triangularView<Eigen::StrictlyLower>().setZero();
+  }
+  out = work.topRows(n);
+}
+
+// The rows of the stacked design through a blocked Householder QR
 // (fit_ridge_blocked): R (n x n) and C = Q^T B (n x d_out) of
 // [A | B] = [O^T Y^T; sqrt(alpha) I 0] = Q [R C; 0 *], with no copy of the
-// design.
+// design. The rows are cut into blocked_fit_chunks(rows, n) chunks of equal
+// size (the last may be shorter), each streamed on its own (stream_rows),
+// possibly on its own thread; then the chunks' [R_c | C_c] are merged in a
+// fixed binary tree, (0, 1), (2, 3), then (01, 23), each merge the QR of the
+// two stacked, [R_a C_a; R_b C_b] = Q_ab [R C; 0 *]. The chunks and the
+// tree depend on the design's size only, so R and C are the same bits for
+// every thread count.
 void stream_blocked_r(const Eigen::MatrixXd& features, const Eigen::MatrixXd& targets, double alpha,
                       Eigen::Index block_rows, Eigen::MatrixXd& r_out, Eigen::MatrixXd& c_out) {
   const Eigen::Index n = features.rows();
   const Eigen::Index m = features.cols();
   const Eigen::Index d = targets.rows();
   const Eigen::Index rows = alpha > 0.0 ? m + n : m;
-  const Eigen::Index block =
-      std::min(rows, block_rows > 0 ? block_rows : std::max<Eigen::Index>(4 * n, 1024));
-
-  // The rows of [A | B] = [O^T Y^T; sqrt(alpha) I 0] are streamed in blocks
-  // through `work`, whose first n rows hold [R | Q^T B] of the rows so far
-  // (zero at the start) and the rest the next block. The blocked Householder
-  // QR of `work`, in place, gives the [R | Q^T B] of all rows so far in its
-  // first n rows: the reflectors of the columns of B touch rows >= n only.
-  Eigen::MatrixXd work = Eigen::MatrixXd::Zero(n + block, n + d);
+  const Eigen::Index block = block_rows > 0 ? block_rows : std::max<Eigen::Index>(4 * n, 1024);
+  const Eigen::Index chunks = blocked_fit_chunks(rows, n);
+  const Eigen::Index chunk_rows = (rows + chunks - 1) / chunks;
   const double root_alpha = std::sqrt(alpha);
-  for (Eigen::Index first = 0; first < rows; first += block) {
-    const Eigen::Index count = std::min(block, rows - first);
-    auto next = work.middleRows(n, count);
-    const Eigen::Index samples = std::clamp<Eigen::Index>(m - first, 0, count);
-    next.topLeftCorner(samples, n) = features.middleCols(first, samples).transpose();
-    next.topRightCorner(samples, d) = targets.middleCols(first, samples).transpose();
-    if (samples < count) {  // rows of sqrt(alpha) I
-      next.bottomRows(count - samples).setZero();
-      for (Eigen::Index i = samples; i < count; ++i) next(i, first + i - m) = root_alpha;
-    }
-    Eigen::Ref<Eigen::MatrixXd> stacked = work.topRows(n + count);
-    const Eigen::HouseholderQR<Eigen::Ref<Eigen::MatrixXd>> qr(stacked);
-    work.topLeftCorner(n, n).triangularView<Eigen::StrictlyLower>().setZero();
+  // parts[c] = [R_c | C_c] of chunk c, stacked two by two for the merges.
+  std::vector<Eigen::MatrixXd> parts(static_cast<std::size_t>(chunks),
+                                     Eigen::MatrixXd::Zero(2 * n, n + d));
+  const int threads = fit_threads();
+  run_tasks(chunks, threads, [&](Eigen::Index c) {
+    const Eigen::Index first = c * chunk_rows;
+    const Eigen::Index end = std::min(rows, first + chunk_rows);
+    Eigen::MatrixXd work;
+    stream_rows(features, targets, root_alpha, first, end, std::min(block, end - first), work,
+                parts[static_cast<std::size_t>(c)].topRows(n));
+  });
+  for (Eigen::Index step = 1; step < chunks; step *= 2) {
+    const Eigen::Index pairs = (chunks - step + 2 * step - 1) / (2 * step);
+    run_tasks(pairs, threads, [&](Eigen::Index p) {
+      const auto a = static_cast<std::size_t>(2 * step * p);
+      const auto b = static_cast<std::size_t>(2 * step * p + step);
+      if (b >= parts.size()) return;
+      Eigen::MatrixXd& merged = parts[a];
+      merged.bottomRows(n) = parts[b].topRows(n);
+      const Eigen::HouseholderQR<Eigen::Ref<Eigen::MatrixXd>> qr(merged);
+      merged.topLeftCorner(n, n).triangularView<Eigen::StrictlyLower>().setZero();
+      parts[b].resize(0, 0);
+    });
   }
-  r_out = work.topLeftCorner(n, n);
-  c_out = work.topRightCorner(n, d);
+  r_out = parts[0].topLeftCorner(n, n);
+  c_out = parts[0].block(0, n, n, d);
 }
 
 // The fit from the streamed R and C: the rank-revealing QR of R into `qr`,
@@ -518,6 +599,30 @@ void finish_blocked_fit(ColPivQR& qr, const Eigen::MatrixXd& r, const Eigen::Mat
 }
 
 }  // namespace
+
+namespace {
+std::atomic<int> fit_thread_count{1};
+}  // namespace
+
+void set_fit_threads(int threads) {
+  if (threads < 0) throw InputError(fmt::format("fit threads must be >= 0, got {}", threads));
+  fit_thread_count =
+      threads > 0 ? threads : static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
+}
+
+int fit_threads() noexcept {
+  return fit_thread_count;
+}
+
+Eigen::Index blocked_fit_chunks(Eigen::Index rows, Eigen::Index features) noexcept {
+  // A merge costs about as much as streaming 5n/3 rows: chunks of at least
+  // 8n rows keep it below a fifth of a chunk's work, 4 chunks of 8n rows a
+  // few per cent of the whole.
+  const Eigen::Index n = std::max<Eigen::Index>(features, 1);
+  if (rows >= 32 * n) return 4;
+  if (rows >= 16 * n) return 2;
+  return 1;
+}
 
 Eigen::MatrixXd design_r_factor(const Eigen::MatrixXd& features) {
   Eigen::MatrixXd r;

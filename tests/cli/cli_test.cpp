@@ -635,11 +635,37 @@ TEST_F(CliTest, ThreadsHaveAnUpperBoundAndLeaveNoTemporary) {
         {"--threads: '" + n + "' is not an integer in 0..1024"});
     expect_error(run_cli({"run", fig4_toml(), "--no-render", "--threads", n, "--out", out}), 1,
                  {"--threads: '" + n + "'"});
+    expect_error(run_cli({"train", "--threads", n, "--out", path("m.json")}), 1,
+                 {"--threads: '" + n + "' is not an integer in 0..1024"});
+    expect_error(run_cli(fig4({"--threads", n})), 1, {"--threads: '" + n + "'"});
   }
+  EXPECT_FALSE(fs::exists(path("m.json")));
   EXPECT_FALSE(fs::exists(out));
   EXPECT_TRUE(temporaries_of(out).empty());
   EXPECT_NE(run_cli({"reproduce", "--help"}).out.find("0..1024"), std::string::npos);
   EXPECT_NE(run_cli({"run", "--help"}).out.find("0..1024"), std::string::npos);
+}
+
+// A design of 2^20 values or more is fitted in chunks of rows on --threads
+// threads: 21 features x 60000 samples (Lorenz-63, orders 2 and 3) is 4
+// chunks, and every thread count writes the same model, byte for byte.
+TEST_F(CliTest, TrainThreadsWriteTheSameModel) {
+  std::string first;
+  for (const std::string n : {"1", "2", "3"}) {
+    const auto model = path("m" + n + ".json");
+    const auto r = run_cli({"train", "--plant", "lorenz63", "--orders", "2,3", "--points", "60000",
+                            "--sigma-u", "1", "--threads", n, "--out", model});
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.err.find("rank 21/21"), std::string::npos) << r.err;
+    const std::string text = slurp(model);
+    if (first.empty()) first = text;
+    EXPECT_EQ(text, first) << n;
+  }
+  // Without training (--model) the flag is refused like every training flag.
+  const auto r = run_cli({"control", "--model", path("m1.json"), "--plant", "lorenz63", "--threads",
+                          "2", "--target", "fixed:1", "--gain", "0.5"});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--threads"), std::string::npos) << r.err;
 }
 
 TEST_F(CliTest, EmptyModelOutAndOnlyAreRefused) {

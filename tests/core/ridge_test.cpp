@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <thread>
 #include <type_traits>
 #include <utility>
 #include <vector>
@@ -691,6 +692,100 @@ TEST(BlockedFit, FitRidgeUsesItFromTheThresholdOn) {
   ASSERT_TRUE(below.ok());
   EXPECT_NE(below.weights, below_blocked.weights);
   EXPECT_EIGEN_NEAR(below.weights, below_blocked.weights, 1e-12);
+}
+
+// ---- the blocked fit's chunks and threads ---------------------------------------
+//
+// A tall design is cut into chunks of rows (blocked_fit_chunks), streamed on
+// their own, on threads where set_fit_threads asks for them, and merged in a
+// fixed tree: the same bits for every thread count, and the maths of one QR.
+
+// Puts fit_threads() back to its start value, 1, when a test ends.
+struct FitThreadsGuard {
+  FitThreadsGuard() = default;
+  FitThreadsGuard(const FitThreadsGuard&) = delete;
+  FitThreadsGuard& operator=(const FitThreadsGuard&) = delete;
+  ~FitThreadsGuard() { ngrc::set_fit_threads(1); }
+};
+
+TEST(BlockedFitChunks, AreFourFrom32RowsPerFeatureAndTwoFrom16) {
+  EXPECT_EQ(ngrc::blocked_fit_chunks(16 * 7 - 1, 7), 1);
+  EXPECT_EQ(ngrc::blocked_fit_chunks(16 * 7, 7), 2);
+  EXPECT_EQ(ngrc::blocked_fit_chunks(32 * 7 - 1, 7), 2);
+  EXPECT_EQ(ngrc::blocked_fit_chunks(32 * 7, 7), 4);
+  EXPECT_EQ(ngrc::blocked_fit_chunks(0, 0), 1);
+  // Lorenz-96's 861 features (bench/large_fit_bench.cpp): one chunk at 10^4
+  // samples, four at 10^5.
+  EXPECT_EQ(ngrc::blocked_fit_chunks(10'000, 861), 1);
+  EXPECT_EQ(ngrc::blocked_fit_chunks(100'000, 861), 4);
+}
+
+TEST(BlockedFitChunks, EveryThreadCountGivesTheSameBits) {
+  const FitThreadsGuard guard;
+  // 701 samples of 6 features: 4 chunks of 176, 176, 176 and 173 rows (with
+  // alpha > 0, 707 rows: the ridge rows in the last chunk); blocks of 1 row
+  // (the first block of a chunk has fewer rows than R), 5, and the default
+  // (one block per chunk).
+  const Eigen::MatrixXd o = gaussian(6, 701, 51);
+  const Eigen::MatrixXd y = gaussian(2, 701, 52);
+  ASSERT_EQ(ngrc::blocked_fit_chunks(701, 6), 4);
+  for (double alpha : {0.0, 0.5}) {
+    for (Eigen::Index block : {1, 5, 0}) {
+      SCOPED_TRACE(::testing::Message() << "alpha " << alpha << ", block " << block);
+      ngrc::set_fit_threads(1);
+      const auto one = ngrc::fit_ridge_blocked(o, y, alpha, block);
+      ASSERT_TRUE(one.ok());
+      // The merged R is that of one QR: the weights of the normal equations
+      // (kappa ~ 1.2 here, so they are accurate to a few eps as well).
+      const Eigen::MatrixXd gram = o * o.transpose() + alpha * Eigen::MatrixXd::Identity(6, 6);
+      const Eigen::MatrixXd expected = gram.ldlt().solve(o * y.transpose()).transpose();
+      EXPECT_EIGEN_NEAR(one.weights, expected, 1e-14 * expected.cwiseAbs().maxCoeff());
+      for (int threads : {2, 3, 4, 8}) {
+        ngrc::set_fit_threads(threads);
+        ASSERT_EQ(ngrc::fit_threads(), threads);
+        const auto fit = ngrc::fit_ridge_blocked(o, y, alpha, block);
+        EXPECT_TRUE((fit.weights.array() == one.weights.array()).all()) << threads;
+        EXPECT_EQ(fit.condition_number, one.condition_number) << threads;
+        EXPECT_EQ(fit.train_rmse, one.train_rmse) << threads;
+      }
+    }
+  }
+  ngrc::set_fit_threads(1);
+  const Eigen::MatrixXd r_one = ngrc::design_r_factor(o);
+  ngrc::set_fit_threads(2);
+  const Eigen::MatrixXd r_two = ngrc::design_r_factor(o);
+  EXPECT_TRUE((r_one.array() == r_two.array()).all());
+  EXPECT_LT((r_one.transpose() * r_one - o * o.transpose()).cwiseAbs().maxCoeff(),
+            10.0 * 701 * std::numeric_limits<double>::epsilon() * o.squaredNorm());
+}
+
+TEST(BlockedFitChunks, RecoverTheHenonWeightsOnEveryThreadCount) {
+  const FitThreadsGuard guard;
+  // 300 points, 7 features: 4 chunks of 75 rows.
+  const auto data = henon_data(300, 0, 7);
+  ASSERT_EQ(ngrc::blocked_fit_chunks(300, 7), 4);
+  for (int threads : {1, 2}) {
+    ngrc::set_fit_threads(threads);
+    for (Eigen::Index block : {1, 3, 0}) {
+      const auto fit = ngrc::fit_ridge_blocked(data.train.features, data.train.targets, 0.0, block);
+      ASSERT_EQ(fit.status, FitStatus::ok) << fit.brief_report();
+      EXPECT_EQ(fit.rank, 7);
+      // As RecoversTheHenonWeightsFromTenPointsForEveryBlockSize: one-row
+      // blocks stack one QR per row.
+      EXPECT_EIGEN_NEAR(fit.weights, henon_weights(), block == 1 ? 1e-12 : 1e-13);
+      EXPECT_LT(fit.train_rmse, 1e-14);
+    }
+  }
+}
+
+TEST(BlockedFitChunks, ANegativeThreadCountIsRefusedAndZeroIsEveryHardwareThread) {
+  const FitThreadsGuard guard;
+  ngrc::set_fit_threads(3);
+  EXPECT_THROW(ngrc::set_fit_threads(-1), InputError);
+  EXPECT_EQ(ngrc::fit_threads(), 3);
+  ngrc::set_fit_threads(0);
+  EXPECT_EQ(ngrc::fit_threads(),
+            static_cast<int>(std::max(1U, std::thread::hardware_concurrency())));
 }
 
 // ---- RidgeWorkspace ----------------------------------------------------------------

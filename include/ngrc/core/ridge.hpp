@@ -18,9 +18,12 @@
 // Large designs (fit_ridge_blocked): the rows of the stacked design are
 // streamed in blocks through a blocked (unpivoted) Householder QR, each block
 // stacked under the R of the rows before it, so the fit holds one block and R
-// (n x n) beside the caller's features, never a copy of the design. The
-// pivoted QR then factors only R: R P = Q2 R2 makes A P = (Q Q2) R2 the
-// pivoted QR of A, so rank and condition are read as for the small fit.
+// (n x n) beside the caller's features, never a copy of the design. A tall
+// design is cut into up to 4 chunks of rows, streamed on their own (and on
+// threads, set_fit_threads) and merged two by two, R of [R_a; R_b] (TSQR);
+// the cut depends on the size only, so every thread count gives the same
+// bits. The pivoted QR then factors only R: R P = Q2 R2 makes A P = (Q Q2) R2
+// the pivoted QR of A, so rank and condition are read as for the small fit.
 //
 // A rank-deficient design with at least as many samples as features has
 // collinear features: some column of O^T is a linear combination of others in
@@ -128,20 +131,37 @@ class RidgeWorkspace {
 };
 
 /// The same fit for large designs (see the top of this file): the stacked
-/// design streamed in blocks of `block_rows` rows (0: max(4 n, 1024))
-/// through a blocked Householder QR, then the pivoted QR of R. Extra memory:
-/// (n + block_rows) x (n + d_out) values and O(n^2), no copy of the design.
+/// design cut into blocked_fit_chunks chunks of rows, each streamed in blocks
+/// of `block_rows` rows (0: max(4 n, 1024)) through a blocked Householder QR,
+/// the chunks' R merged, then the pivoted QR of R. Extra memory: one
+/// (n + block_rows) x (n + d_out) block per thread and 2 n x (n + d_out)
+/// per chunk, no copy of the design.
 /// The weights agree with fit_ridge's to rounding times the condition
 /// number; rank, condition number and relations are computed as there.
 [[nodiscard]] RidgeFit fit_ridge_blocked(const Eigen::MatrixXd& features,
                                          const Eigen::MatrixXd& targets, double alpha,
                                          Eigen::Index block_rows = 0);
 
+/// The number of chunks into which fit_ridge_blocked and design_r_factor cut
+/// the `rows` rows of a stacked design with `features` columns: 4 from 32 n
+/// rows, 2 from 16 n, else 1. Each chunk is streamed on its own (on its own
+/// thread where fit_threads() > 1), and their R factors are merged in a fixed
+/// binary tree, so the chunks, not the threads, decide the rounding.
+[[nodiscard]] Eigen::Index blocked_fit_chunks(Eigen::Index rows, Eigen::Index features) noexcept;
+
+/// The threads a blocked fit may use for its chunks (blocked_fit_chunks):
+/// 1 at start; 0 means std::thread::hardware_concurrency(). For the whole
+/// process, like Eigen::setNbThreads; it changes the speed only, never a bit
+/// of a result. Throws InputError for a negative count.
+void set_fit_threads(int threads);
+[[nodiscard]] int fit_threads() noexcept;
+
 /// The triangular factor R (n x n, upper) of a design, O^T = Q R (features
 /// n x M), without a copy of the design: its rows streamed through the
-/// blocked Householder QR of fit_ridge_blocked (extra memory O(n^2 + n
-/// max(4n, 1024))). R^T R = O O^T, so R serves wherever the Gram matrix
-/// would, with the design's condition number rather than its square.
+/// blocked Householder QR of fit_ridge_blocked, chunks and threads included
+/// (extra memory O(n^2 + n max(4n, 1024)) per thread). R^T R = O O^T, so R
+/// serves wherever the Gram matrix would, with the design's condition number
+/// rather than its square.
 [[nodiscard]] Eigen::MatrixXd design_r_factor(const Eigen::MatrixXd& features);
 
 /// RMSE of W O against Y over all samples and outputs:
