@@ -128,6 +128,24 @@ bool fixed_order_design(Eigen::Index features) {
 // residual = W O - Y (d_out x M, reused when it has the shape). In fixed
 // order each prediction sums over the features in turn; otherwise W O is
 // evaluated on its own, as in the expression W O - Y.
+// The fixed-order residual on the raw column-major arrays: w (d x n), o
+// (n x m), y and r (d x m). They never overlap, so the weights stay in
+// registers from one sample to the next; N = n at compile time for the
+// common sizes (Eigen::Dynamic: read from `features`).
+template <int N>
+void fixed_order_residual(const double* __restrict w, const double* __restrict o,
+                          const double* __restrict y, double* __restrict r, Eigen::Index features,
+                          Eigen::Index d, Eigen::Index m) {
+  const Eigen::Index n = N == Eigen::Dynamic ? features : N;
+  for (Eigen::Index t = 0; t < m; ++t, o += n, y += d, r += d) {
+    for (Eigen::Index q = 0; q < d; ++q) {
+      double acc = 0.0;
+      for (Eigen::Index i = 0; i < n; ++i) acc += w[q + i * d] * o[i];
+      r[q] = acc - y[q];
+    }
+  }
+}
+
 void residual_into(Eigen::MatrixXd& residual, const Eigen::MatrixXd& weights,
                    const Eigen::MatrixXd& features, const Eigen::MatrixXd& targets) {
   residual.resize(targets.rows(), targets.cols());
@@ -137,14 +155,13 @@ void residual_into(Eigen::MatrixXd& residual, const Eigen::MatrixXd& weights,
     residual -= targets;
     return;
   }
-  for (Eigen::Index t = 0; t < targets.cols(); ++t) {
-    const double* o = features.col(t).data();
-    for (Eigen::Index q = 0; q < targets.rows(); ++q) {
-      double acc = 0.0;
-      for (Eigen::Index i = 0; i < n; ++i) acc += weights(q, i) * o[i];
-      residual(q, t) = acc - targets(q, t);
-    }
-  }
+  // Each prediction sums w_q0 o_0 + w_q1 o_1 + ... from 0.0, in that order.
+  const auto kernel = n == 7    ? &fixed_order_residual<7>
+                      : n == 4  ? &fixed_order_residual<4>
+                      : n == 10 ? &fixed_order_residual<10>
+                                : &fixed_order_residual<Eigen::Dynamic>;
+  kernel(weights.data(), features.data(), targets.data(), residual.data(), n, targets.rows(),
+         targets.cols());
 }
 
 // The sum of the squares of every entry of `m`, for a design of `features`
