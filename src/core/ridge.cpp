@@ -14,6 +14,7 @@
 #include <thread>
 #include <vector>
 
+#include "all_finite.hpp"
 #include "fixed_order.hpp"
 #include "ngrc/core/error.hpp"
 #include "ngrc/core/pivoted_qr.hpp"
@@ -245,7 +246,7 @@ bool prepare_fit(const Eigen::MatrixXd& features, const Eigen::MatrixXd& targets
     fit.status = FitStatus::no_data;
     return false;
   }
-  if (!features.allFinite() || !targets.allFinite()) {
+  if (!detail::all_finite(features) || !detail::all_finite(targets)) {
     fit.status = FitStatus::non_finite;
     return false;
   }
@@ -759,8 +760,8 @@ struct AlphaSearchFactor::Impl {
           "sizes",
           features.rows(), features.cols(), targets.rows(), targets.cols()));
     }
-    degenerate = features.cols() == 0 || features.rows() == 0 || !features.allFinite() ||
-                 !targets.allFinite();
+    degenerate = features.cols() == 0 || features.rows() == 0 || !detail::all_finite(features) ||
+                 !detail::all_finite(targets);
     if (degenerate) return;
     n = features.rows();
     m = features.cols();
@@ -862,7 +863,7 @@ AlphaSearchResult AlphaSearchFactor::search(const Eigen::MatrixXd& test_features
   }
   if (test_features.cols() == 0) throw InputError("alpha search: needs at least one test sample");
   AlphaSearchResult best;
-  if (f.degenerate || !test_features.allFinite() || !test_targets.allFinite()) {
+  if (f.degenerate || !detail::all_finite(test_features) || !detail::all_finite(test_targets)) {
     best.fit = fit_ridge(train_features, train_targets, 0.0);
     best.test_rmse = std::numeric_limits<double>::quiet_NaN();
     return best;

@@ -23,6 +23,7 @@ foreach(source ${sources})
     PROPERTIES TIMEOUT 120 ENVIRONMENT "RC_PARAMS=${NGRC_PROPERTY_RC_PARAMS}")
 endforeach()
 
-# fixed_order.hpp is internal to ngrc::core (src/core): its property test reads
-# it from there.
+# fixed_order.hpp and all_finite.hpp are internal to ngrc::core (src/core):
+# their property tests read them from there.
 target_include_directories(fixed_order_property_test PRIVATE ${PROJECT_SOURCE_DIR}/src/core)
+target_include_directories(all_finite_property_test PRIVATE ${PROJECT_SOURCE_DIR}/src/core)
