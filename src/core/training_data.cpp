@@ -296,22 +296,50 @@ TrainingDataGenerator::TrainingDataGenerator(const Plant& plant, const FeatureSp
   }
 }
 
-bool TrainingDataGenerator::step_henon(Rng& rng) {
-  const double u = rng.normal(options_.sigma_u);
-  const double xi = x_[0];
+bool TrainingDataGenerator::henon_step(Rng& rng, double x, double y, double& u,
+                                       std::array<double, 2>& next) const {
+  u = rng.normal(options_.sigma_u);
   // HenonMap::step with one control (Eq. 16-17), then advance()'s noise,
   // x before y.
-  double nx = 1.0 - henon_a_ * xi * xi + x_[1] + henon_g_ * u;
-  double ny = henon_b_ * xi + 0.0;
+  double nx = 1.0 - henon_a_ * x * x + y + henon_g_ * u;
+  double ny = henon_b_ * x + 0.0;
   if (noise_x_ != 0.0) nx += rng.normal(noise_x_);
   if (noise_y_ != 0.0) ny += rng.normal(noise_y_);
-  u_[0] = u;
-  next_[0] = nx;
-  next_[1] = ny;
+  next = {nx, ny};
   const double bound = options_.escape_bound;
   bool escaped =
       !std::isfinite(nx) || std::abs(nx) > bound || !std::isfinite(ny) || std::abs(ny) > bound;
-  if (options_.escape == EscapeTest::region) escaped = escaped || !region_.contains(next_);
+  if (options_.escape == EscapeTest::region) escaped = escaped || !region_.contains(next);
+  return escaped;
+}
+
+bool TrainingDataGenerator::step_henon(Rng& rng) {
+  std::array<double, 2> next{};
+  const bool escaped = henon_step(rng, x_[0], x_[1], u_[0], next);
+  next_[0] = next[0];
+  next_[1] = next[1];
+  return escaped;
+}
+
+bool TrainingDataGenerator::henon_trajectory(Rng& rng, double* states, double* controls,
+                                             Eigen::Index steps) const {
+  // The stream is copied in and out, so that its state can live in
+  // registers for the whole loop instead of memory the stores might alias:
+  // the same draws in the same order.
+  Rng stream = rng;
+  const Eigen::Index ld = steps + 1;
+  double x = states[0];
+  double y = states[ld];
+  bool escaped = false;
+  for (Eigen::Index i = 0; i < steps && !escaped; ++i) {
+    std::array<double, 2> next{};
+    escaped = henon_step(stream, x, y, controls[i], next);
+    states[i + 1] = next[0];
+    states[i + 1 + ld] = next[1];
+    x = next[0];
+    y = next[1];
+  }
+  rng = stream;
   return escaped;
 }
 
@@ -382,13 +410,17 @@ void TrainingDataGenerator::generate(Rng& rng, TrainingData& out) {
       double* const states = kept.states.data();
       double* const controls = kept.controls.data();
       for (int k = 0; k < ds; ++k) states[k * (steps + 1)] = x_[static_cast<std::size_t>(k)];
-      for (Eigen::Index i = 0; i < steps && !escaped; ++i) {
-        escaped = step(rng);
-        for (int k = 0; k < du; ++k) controls[i + k * steps] = u_[static_cast<std::size_t>(k)];
-        for (int k = 0; k < ds; ++k) {
-          states[i + 1 + k * (steps + 1)] = next_[static_cast<std::size_t>(k)];
+      if (henon_) {
+        escaped = henon_trajectory(rng, states, controls, steps);
+      } else {
+        for (Eigen::Index i = 0; i < steps && !escaped; ++i) {
+          escaped = step(rng);
+          for (int k = 0; k < du; ++k) controls[i + k * steps] = u_[static_cast<std::size_t>(k)];
+          for (int k = 0; k < ds; ++k) {
+            states[i + 1 + k * (steps + 1)] = next_[static_cast<std::size_t>(k)];
+          }
+          x_.swap(next_);
         }
-        x_.swap(next_);
       }
       if (!escaped) break;
       if (++out.restarts > options_.max_restarts) {

@@ -352,8 +352,9 @@ class ForwardedHenon final : public ngrc::Plant {
   ngrc::HenonMap henon_;
 };
 
-// The HenonMap's inline step (TrainingDataGenerator::step_henon) against the
-// general path on the same map: the same draws in the same order, so the same
+// The HenonMap's inline step (TrainingDataGenerator::step_henon, and the
+// discard rule's whole trajectory, henon_trajectory) against the general path
+// on the same map: the same draws in the same order, so the same
 // segments, restarts and samples bit for bit, with and without process noise
 // (also on one component only), for both escape tests and both actions.
 TEST(TrainingData, TheHenonMapsInlineStepIsTheGeneralPathBitForBit) {
@@ -372,6 +373,7 @@ TEST(TrainingData, TheHenonMapsInlineStepIsTheGeneralPathBitForBit) {
       {{1e-3, 1e-3}, ngrc::EscapeTest::region, ngrc::EscapeAction::discard, 0.05},
       {{0.0, 2e-2}, ngrc::EscapeTest::region, ngrc::EscapeAction::segment, 0.1},
       {{3e-2, 0.0}, ngrc::EscapeTest::diverge, ngrc::EscapeAction::segment, 0.5},
+      {{0.0, 1e-2}, ngrc::EscapeTest::diverge, ngrc::EscapeAction::discard, 0.05},
   };
   int restarts = 0;
   for (const Case& c : cases) {

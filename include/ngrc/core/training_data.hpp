@@ -171,6 +171,13 @@ class TrainingDataGenerator {
   // step() for the one-input Henon map: HenonMap::step and advance() inline,
   // the same operations and draws in the same order (the same bits).
   bool step_henon(Rng& rng);
+  // That step from (x, y): draws u, writes the next state; true if it escaped.
+  bool henon_step(Rng& rng, double x, double y, double& u, std::array<double, 2>& next) const;
+  // The discard rule's whole trajectory of `steps` steps for the Henon map,
+  // from the state in states[0] and states[steps + 1] (column-major
+  // (steps + 1) x 2 states, steps x 1 controls), until the first escape; true
+  // if it escaped. The same draws and bits as step_henon, step by step.
+  bool henon_trajectory(Rng& rng, double* states, double* controls, Eigen::Index steps) const;
   // The samples of out.segments[0 .. used) into out.train and out.test.
   void write_datasets(std::size_t used, TrainingData& out);
 
