@@ -516,8 +516,10 @@ void stream_rows(const Eigen::MatrixXd& features, const Eigen::MatrixXd& targets
     const Eigen::Index top = start == first ? 0 : n;  // rows of R above the block
     auto next = work.middleRows(top, count);
     const Eigen::Index samples = std::clamp<Eigen::Index>(m - start, 0, count);
-    next.topLeftCorner(samples, n) = features.middleCols(start, samples).transpose();
-    next.topRightCorner(samples, d) = targets.middleCols(start, samples).transpose();
+    if (samples > 0) {  // (a block of ridge rows only may start past column m)
+      next.topLeftCorner(samples, n) = features.middleCols(start, samples).transpose();
+      next.topRightCorner(samples, d) = targets.middleCols(start, samples).transpose();
+    }
     if (samples < count) {  // rows of sqrt(alpha) I
       next.bottomRows(count - samples).setZero();
       for (Eigen::Index i = samples; i < count; ++i) next(i, start + i - m) = root_alpha;
