@@ -118,9 +118,14 @@ void PivotedQr::factor_as(double threshold) {
     x[0] = beta;
     tau_[at(k)] = tau;
     max_pivot = std::max(max_pivot, std::abs(beta));
+    if (tau != 0.0) {
+      for (Eigen::Index j = k + 1; j < n; ++j) apply_reflector(tau, x + 1, col(j) + k, len);
+    }
+    // Downdate the remaining norm of each column j by |r_kj|: a loop of its
+    // own after the reflections (each column's operations are the same, in
+    // the same order), so that the divisions and square roots of different
+    // columns overlap instead of waiting behind the next reflection.
     for (Eigen::Index j = k + 1; j < n; ++j) {
-      if (tau != 0.0) apply_reflector(tau, x + 1, col(j) + k, len);
-      // Downdate the remaining norm of column j by |r_kj|.
       const double updated = norm_updated_[at(j)];
       if (updated == 0.0) continue;
       double t = std::abs(col(j)[k]) / updated;
@@ -155,9 +160,14 @@ void PivotedQr::apply_qt(Eigen::MatrixXd& b, Eigen::Index count) const {
 void PivotedQr::solve_upper(Eigen::MatrixXd& b, Eigen::Index p) const {
   const double* r = qr_.data();
   const Eigen::Index ld = qr_.rows();
-  for (Eigen::Index q = 0; q < b.cols(); ++q) {
-    double* x = b.col(q).data();
-    for (Eigen::Index i = p - 1; i >= 0; --i) {
+  // Row i of every column before row i - 1 of any: the columns' chains of
+  // dependent divisions interleave, each column's operations unchanged.
+  const Eigen::Index cols = b.cols();
+  const Eigen::Index ldb = b.rows();
+  double* xs = b.data();
+  for (Eigen::Index i = p - 1; i >= 0; --i) {
+    for (Eigen::Index q = 0; q < cols; ++q) {
+      double* x = xs + q * ldb;
       double s = x[i];
       for (Eigen::Index j = i + 1; j < p; ++j) s -= r[i + j * ld] * x[j];
       x[i] = s / r[i + i * ld];
@@ -166,12 +176,28 @@ void PivotedQr::solve_upper(Eigen::MatrixXd& b, Eigen::Index p) const {
 }
 
 double PivotedQr::condition_1() const {
+  switch (qr_.cols()) {
+    case 4: return condition_1_as<4>();
+    case 7: return condition_1_as<7>();
+    case 10: return condition_1_as<10>();
+    default: return condition_1_as<Eigen::Dynamic>();
+  }
+}
+
+template <int Cols>
+double PivotedQr::condition_1_as() const {
   // The rows of R^-1 from the last up: row i is (e_i - sum_{j > i} r_ij
   // row_j) / r_ii, zero left of column i. The inner loop runs across the
   // columns, whose sums are independent (no chain of dependent operations),
   // and divides by reciprocals computed once: an estimate of the condition
-  // number does not need the correctly rounded quotient.
-  const Eigen::Index n = qr_.cols();
+  // number does not need the correctly rounded quotient. With n known at
+  // compile time (4, 7, 10) the loops unroll; the operations and their order
+  // are those of the run-time-size instantiation.
+  if (Cols != Eigen::Dynamic && Cols != qr_.cols()) {
+    throw std::invalid_argument(fmt::format(
+        "PivotedQr::condition_1: the instantiation for {} columns got {}", Cols, qr_.cols()));
+  }
+  const Eigen::Index n = Cols == Eigen::Dynamic ? qr_.cols() : Cols;
   const double* r = qr_.data();
   const Eigen::Index ld = qr_.rows();
   // Row-major, n x n; only the entries on and right of the diagonal are
@@ -204,5 +230,10 @@ double PivotedQr::condition_1() const {
   }
   return norm_r * norm_inv;
 }
+
+template double PivotedQr::condition_1_as<4>() const;
+template double PivotedQr::condition_1_as<7>() const;
+template double PivotedQr::condition_1_as<10>() const;
+template double PivotedQr::condition_1_as<Eigen::Dynamic>() const;
 
 }  // namespace ngrc

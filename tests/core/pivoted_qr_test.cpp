@@ -166,4 +166,7 @@ TEST(PivotedQr, RefusesShapesOutsideItsRangeByName) {
             "PivotedQr: needs 1..16 columns and at least one row, got 0 x 4");
   EXPECT_EQ(message([&] { qr.compute_as<7>(Eigen::MatrixXd::Zero(9, 6), 1e-15); }),
             "PivotedQr: the instantiation for 7 columns got 6");
+  qr.compute(Eigen::MatrixXd::Identity(9, 6), 1e-15);
+  EXPECT_EQ(message([&] { (void)qr.condition_1_as<7>(); }),
+            "PivotedQr::condition_1: the instantiation for 7 columns got 6");
 }

@@ -208,4 +208,16 @@ RC_GTEST_PROP(PivotedQrProperty, FixedSizeInstantiationsEqualTheRunTimeOneBitFor
       if (k < std::min(d.a.rows(), n)) RC_ASSERT(fixed.tau(k) == other->tau(k));
     }
   }
+  if (d.a.rows() >= n && fixed.rank() == n) {
+    // kappa_1(R) by the fixed-size loops and by the run-time-size ones.
+    double fixed_kappa = 0.0;
+    switch (n) {
+      case 4: fixed_kappa = fixed.condition_1_as<4>(); break;
+      case 7: fixed_kappa = fixed.condition_1_as<7>(); break;
+      default: fixed_kappa = fixed.condition_1_as<10>(); break;
+    }
+    const double dynamic_kappa = fixed.condition_1_as<Eigen::Dynamic>();
+    RC_ASSERT(std::memcmp(&fixed_kappa, &dynamic_kappa, sizeof(double)) == 0);
+    RC_ASSERT(fixed.condition_1() == dynamic_kappa);
+  }
 }

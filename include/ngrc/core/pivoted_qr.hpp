@@ -76,6 +76,11 @@ class PivotedQr {
   /// kappa_1(R) = |R|_1 |R^-1|_1 of the leading n x n block of R (rows >= n;
   /// R^-1 row by row, with the reciprocals of the diagonal).
   [[nodiscard]] double condition_1() const;
+  /// condition_1() with its loops instantiated for n = Cols (4, 7, 10, or
+  /// Eigen::Dynamic for the run-time-size one; Cols must equal cols()). For
+  /// tests: condition_1() picks the instantiation itself.
+  template <int Cols>
+  [[nodiscard]] double condition_1_as() const;
 
  private:
   // forced_cols: -1 for the run-time-size instantiation, 0 to pick.
