@@ -271,11 +271,20 @@ TrainResult& Trainer::train(std::uint64_t seed) {
   // data, the fit's weights, the model and the NRMSEs is kept for reuse. A
   // model moved out of the result (or of its optional) is not reused.
   result.status = TrainStatus::ok;
-  if (result.model && result.model->feature_names().size() == names_.size() &&
-      result.model->spec() == options_.features) {
-    spare_model_ = std::move(result.model);
+  // A model of this trainer's features stays in place, to be given the new
+  // weights; a training that fails parks it in spare_model_ (a failed
+  // result has no model).
+  if (result.model && !(result.model->feature_names().size() == names_.size() &&
+                        result.model->spec() == options_.features)) {
+    result.model.reset();
   }
-  result.model.reset();
+  const auto fail = [&]() -> TrainResult& {
+    if (result.model) {
+      spare_model_ = std::move(result.model);
+      result.model.reset();
+    }
+    return result;
+  };
   if (result.train_nrmse) spare_train_nrmse_ = std::move(*result.train_nrmse);
   if (result.test_nrmse) spare_test_nrmse_ = std::move(*result.test_nrmse);
   if (result.fit.weights.size() > 0) spare_weights_.swap(result.fit.weights);
@@ -285,48 +294,56 @@ TrainResult& Trainer::train(std::uint64_t seed) {
   result.test_nrmse.reset();
   result.collinear.clear();
   result.warning.reset();
-  Rng rng(seed);
-  generator_.generate(rng, result.data);
-  if (!result.data.complete) {
-    result.status = TrainStatus::escaped;
-    return result;
-  }
-  const FitSettings settings{named_,
-                             options_.alpha,
-                             options_.auto_alpha,
-                             options_.alpha_search,
-                             options_.data.noise_sigma,
-                             options_.nrmse_warning};
-  if (!fit_and_score(settings,
-                     {ridge_, spare_weights_, train_nrmse_storage_, test_nrmse_storage_,
-                      spare_train_nrmse_, spare_test_nrmse_},
-                     result)) {
-    return result;
-  }
+  // An exception (out of memory) leaves no model behind either.
+  try {
+    Rng rng(seed);
+    generator_.generate(rng, result.data);
+    if (!result.data.complete) {
+      result.status = TrainStatus::escaped;
+      return fail();
+    }
+    const FitSettings settings{named_,
+                               options_.alpha,
+                               options_.auto_alpha,
+                               options_.alpha_search,
+                               options_.data.noise_sigma,
+                               options_.nrmse_warning};
+    if (!fit_and_score(settings,
+                       {ridge_, spare_weights_, train_nrmse_storage_, test_nrmse_storage_,
+                        spare_train_nrmse_, spare_test_nrmse_},
+                       result)) {
+      return fail();
+    }
 
-  // A fresh info, but in the kept one's storage: the fields that hold
-  // storage (the plant's description, the noise levels) are carried over the
-  // reset and then assigned.
-  TrainingInfo& info = info_;
-  PlantSpec plant = std::move(info.plant);
-  std::vector<double> noise_sigma = std::move(info.noise_sigma);
-  info = TrainingInfo{};
-  info.plant = std::move(plant);
-  info.noise_sigma = std::move(noise_sigma);
-  info.plant = plant_spec_;
-  info.seed = seed;
-  info.train_points = options_.data.train_points;
-  info.test_points = options_.data.test_points;
-  info.sigma_u = options_.data.sigma_u;
-  info.noise_sigma = options_.data.noise_sigma;
-  info.restarts = result.data.restarts;
-  record_fit(result, options_.auto_alpha, info);
-  if (spare_model_) {
-    spare_model_->set_training(result.fit.weights, info);
-    result.model = std::move(spare_model_);
-    spare_model_.reset();
-  } else {
-    result.model.emplace(options_.features, result.fit.weights, names_, info);
+    // A fresh info, but in the kept one's storage: the fields that hold
+    // storage (the plant's description, the noise levels) are carried over the
+    // reset and then assigned.
+    TrainingInfo& info = info_;
+    PlantSpec plant = std::move(info.plant);
+    std::vector<double> noise_sigma = std::move(info.noise_sigma);
+    info = TrainingInfo{};
+    info.plant = std::move(plant);
+    info.noise_sigma = std::move(noise_sigma);
+    info.plant = plant_spec_;
+    info.seed = seed;
+    info.train_points = options_.data.train_points;
+    info.test_points = options_.data.test_points;
+    info.sigma_u = options_.data.sigma_u;
+    info.noise_sigma = options_.data.noise_sigma;
+    info.restarts = result.data.restarts;
+    record_fit(result, options_.auto_alpha, info);
+    if (result.model) {
+      result.model->set_training(result.fit.weights, info);
+    } else if (spare_model_) {
+      spare_model_->set_training(result.fit.weights, info);
+      result.model = std::move(spare_model_);
+      spare_model_.reset();
+    } else {
+      result.model.emplace(options_.features, result.fit.weights, names_, info);
+    }
+  } catch (...) {
+    fail();
+    throw;
   }
   return result;
 }
