@@ -51,7 +51,7 @@ Region Region::polygon(std::vector<Vertex> vertices, std::vector<double> rest_lo
   for (std::size_t i = 0, j = n - 1; i < n; j = i++) {
     const Vertex& a = r.vertices_[i];
     const Vertex& b = r.vertices_[j];
-    r.edges_.push_back({a.x, a.y, b.y, b.x - a.x, b.y - a.y});
+    r.edges_.push_back({a.x, a.y, b.y, (b.x - a.x) / (b.y - a.y)});
   }
   return r;
 }
@@ -69,15 +69,16 @@ bool Region::contains(std::span<const double> x) const {
   }
   // Even-odd ray casting along +x: the edges that straddle py, crossed
   // where the ray meets them, x_cross = a.x + (py - a.y) (b.x - a.x) /
-  // (b.y - a.y). Without branches: x_cross is computed for every edge (inf
-  // or NaN for one that does not straddle, and then not used), so the test
-  // does not depend on predicting which edges straddle the point.
+  // (b.y - a.y), with the inverse slope divided once, when the region is
+  // made. Without branches: x_cross is computed for every edge (inf or NaN
+  // for one that does not straddle, and then not used), so the test does
+  // not depend on predicting which edges straddle the point.
   const double px = x[0];
   const double py = x[1];
   bool inside = false;
   for (const Edge& e : edges_) {
     const bool straddles = (e.ay > py) != (e.by > py);
-    const double x_cross = e.ax + (py - e.ay) * e.dx / e.dy;
+    const double x_cross = e.ax + (py - e.ay) * e.inverse_slope;
     const bool crossed = px < x_cross;
     inside = inside != (straddles & crossed);
   }

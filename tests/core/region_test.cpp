@@ -167,11 +167,22 @@ TEST(PolygonRegion, NonConvexWithHorizontalEdges) {
 
 // The even-odd rule as written in the textbooks: for each edge that
 // straddles the ray's y, the x where the ray meets it, one branch each.
-bool naive_contains(const std::vector<Region::Vertex>& v, double px, double py) {
+// `on_edge` is set when the point lies exactly on a straddling edge whose
+// inverse slope dx / dy is not a double: there the rounding of x_cross
+// decides, and contains() (which divides by the slope once, when the region
+// is made) may round the other way.
+bool naive_contains(const std::vector<Region::Vertex>& v, double px, double py, bool& on_edge) {
   bool inside = false;
+  on_edge = false;
   for (std::size_t i = 0, j = v.size() - 1; i < v.size(); j = i++) {
     if ((v[i].y > py) != (v[j].y > py)) {
-      const double x_cross = v[i].x + (py - v[i].y) * (v[j].x - v[i].x) / (v[j].y - v[i].y);
+      const double dx = v[j].x - v[i].x;
+      const double dy = v[j].y - v[i].y;
+      // Exact on the grids below (multiples of 1/64 of moderate size), and
+      // the residual of the rounded inverse slope by a fused multiply-add.
+      const bool inexact_slope = std::fma(dx / dy, dy, -dx) != 0.0;
+      on_edge = on_edge || (inexact_slope && (px - v[i].x) * dy == (py - v[i].y) * dx);
+      const double x_cross = v[i].x + (py - v[i].y) * dx / dy;
       if (px < x_cross) inside = !inside;
     }
   }
@@ -181,13 +192,16 @@ bool naive_contains(const std::vector<Region::Vertex>& v, double px, double py) 
 // Region::contains (branch-free, on precomputed edges) gives the textbook
 // rule's answer on random polygons of 3 to 12 vertices on a grid of
 // quarters, many edges horizontal or vertical, and on points of that grid
-// and of the grid shifted by an eighth: y ties with the vertices, points on
-// the edges and exact crossings included.
+// and of the grid shifted by an eighth: y ties with the vertices and exact
+// crossings of the edges whose inverse slope is a double (vertical ones,
+// slopes 1, 2, 1/2, ...) included. Points exactly on the other edges may fall
+// either way (region.hpp) and are only counted.
 TEST(PolygonRegion, ContainsIsTheEvenOddRuleOnRandomPolygons) {
   ngrc::Rng rng(20261222);
   const auto quarter = [&] { return std::floor(rng.uniform(-8.0, 8.0)) / 4.0; };
   int inside = 0;
   int points = 0;
+  int on_edges = 0;
   for (int poly = 0; poly < 200; ++poly) {
     std::vector<Region::Vertex> v(3 + static_cast<std::size_t>(rng.uniform() * 10.0));
     for (auto& p : v) p = {quarter(), quarter()};
@@ -196,16 +210,23 @@ TEST(PolygonRegion, ContainsIsTheEvenOddRuleOnRandomPolygons) {
       const double shift = k % 2 == 0 ? 0.0 : 0.125;
       const double px = quarter() + shift;
       const double py = quarter() + shift;
-      const bool expected = naive_contains(v, px, py);
+      bool on_edge = false;
+      const bool expected = naive_contains(v, px, py, on_edge);
+      ++points;
+      inside += expected ? 1 : 0;
+      if (on_edge) {
+        ++on_edges;
+        continue;
+      }
       ASSERT_EQ(contains(r, px, py), expected)
           << "polygon " << poly << ", point " << px << ", " << py;
-      inside += expected ? 1 : 0;
-      ++points;
     }
   }
-  // Both answers were exercised.
+  // Both answers were exercised, and the points on edges are few.
   EXPECT_GT(inside, points / 20);
   EXPECT_LT(inside, points - points / 20);
+  EXPECT_GT(on_edges, 0);
+  EXPECT_LT(on_edges, points / 50);
 }
 
 // ---- boxes -------------------------------------------------------------------

@@ -42,14 +42,14 @@ class Region {
   void sample(Rng& rng, std::span<double> out) const;
 
  private:
-  // Edge k joins vertex k (a) to vertex k - 1 (b, cyclically), with
-  // dx = b.x - a.x and dy = b.y - a.y: what contains() reads of it.
+  // Edge k joins vertex k (a) to vertex k - 1 (b, cyclically), with the
+  // inverse slope (b.x - a.x) / (b.y - a.y) (inf or NaN for a horizontal
+  // edge, which no ray straddles): what contains() reads of it.
   struct Edge {
     double ax;
     double ay;
     double by;
-    double dx;
-    double dy;
+    double inverse_slope;
   };
   std::vector<Vertex> vertices_;
   std::vector<Edge> edges_;
