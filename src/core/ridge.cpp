@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <array>
 #include <atomic>
+#include <cassert>
 #include <cmath>
 #include <exception>
 #include <functional>
@@ -568,7 +569,8 @@ void stream_blocked_r(const Eigen::MatrixXd& features, const Eigen::MatrixXd& ta
     run_tasks(pairs, threads, [&](Eigen::Index p) {
       const auto a = static_cast<std::size_t>(2 * step * p);
       const auto b = static_cast<std::size_t>(2 * step * p + step);
-      if (b >= parts.size()) return;
+      // b < chunks: `pairs` counts only the pairs whose second part exists.
+      assert(b < parts.size());
       Eigen::MatrixXd& merged = parts[a];
       merged.bottomRows(n) = parts[b].topRows(n);
       const Eigen::HouseholderQR<Eigen::Ref<Eigen::MatrixXd>> qr(merged);
