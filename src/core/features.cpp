@@ -29,6 +29,11 @@ void for_each_monomial(int n, int p, const std::function<void(const std::vector<
 }
 
 long binomial(long n, long k) {
+  // Orders 1 and 2 (the common ones) without the loop's divisions by a
+  // variable, which cost tens of cycles each: this runs several times per
+  // training (every total_dim()).
+  if (k == 1) return n;
+  if (k == 2) return n * (n - 1) / 2;
   long r = 1;
   for (long i = 1; i <= k; ++i) r = r * (n - k + i) / i;
   return r;
