@@ -41,7 +41,7 @@ double Rng::normal_rare(std::uint64_t b, double z) noexcept {
     }
     // A wedge: the point (z, y) of the box lies under the curve.
     const double y = t.f[i] + uniform() * (t.f[i + 1] - t.f[i]);
-    if (y < ziggurat::density(z)) return ziggurat::with_sign(z, b);
+    if (ziggurat::under_curve(i, z, y)) return ziggurat::with_sign(z, b);
     b = next();
     const ziggurat::Layer& layer = t.layer[b & 127U];
     z = static_cast<double>(b >> 11U) * layer.scale;

@@ -99,4 +99,52 @@ TEST(Ziggurat, WithSignTakesBit7OfTheDraw) {
   EXPECT_TRUE(std::signbit(zig::with_sign(0.0, 0x80U)));
 }
 
+// under_curve is the comparison y < density(z) in every wedge: on points
+// spread over each layer's wedge box, and on points within a few ulps to
+// about 100 margins of the curve, above and below it, where the bounding
+// lines must not decide wrongly (a grid in z and in the offset, no
+// randomness).
+TEST(Ziggurat, UnderCurveIsTheExactWedgeTestInEveryLayer) {
+  int checked = 0;
+  int accepted = 0;
+  for (int i = 1; i < zig::kLayers; ++i) {
+    const double lo = zig::kTables.x[i + 1];
+    const double hi = zig::kTables.x[i];
+    const double f_lo = zig::kTables.f[i];
+    const double f_hi = zig::kTables.f[i + 1];
+    SCOPED_TRACE("layer " + std::to_string(i));
+    for (int a = 0; a <= 60; ++a) {
+      const double z = lo + (hi - lo) * a / 60.0;
+      const double curve = zig::density(z);
+      // The box.
+      for (int b = 0; b <= 60; ++b) {
+        const double y = f_lo + (f_hi - f_lo) * b / 60.0;
+        const bool exact = y < curve;
+        ASSERT_EQ(zig::under_curve(i, z, y), exact) << z << " " << y;
+        accepted += exact ? 1 : 0;
+        ++checked;
+      }
+      // Near the curve: +-k ulps, then +-2^-60 .. 2^-33 (the margin is 2^-40).
+      double y = curve;
+      for (int k = 0; k < 4; ++k) {
+        for (const double v : {y, std::nextafter(curve, 0.0) - (y - curve)}) {
+          ASSERT_EQ(zig::under_curve(i, z, v), v < curve) << z << " " << v;
+          ++checked;
+        }
+        y = std::nextafter(y, 2.0);
+      }
+      for (int e = -60; e <= -33; ++e) {
+        for (const double v : {curve + std::ldexp(1.0, e), curve - std::ldexp(1.0, e)}) {
+          ASSERT_EQ(zig::under_curve(i, z, v), v < curve) << z << " " << v;
+          ++checked;
+        }
+      }
+    }
+  }
+  EXPECT_GT(checked, 500000);
+  // Both answers were exercised.
+  EXPECT_GT(accepted, checked / 10);
+  EXPECT_LT(accepted, checked - checked / 10);
+}
+
 }  // namespace

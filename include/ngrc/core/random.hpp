@@ -18,7 +18,10 @@
 //         a = -log(1 - U1) / r, c = -log(1 - U2) until 2c >= a^2, with
 //         U1, U2 = uniform(); return +-(r + a).
 //      4. Otherwise (a wedge): with U = uniform(), accept +-z if
-//         f(x_i) + U (f(x_{i+1}) - f(x_i)) < f(z); else go to 1.
+//         f(x_i) + U (f(x_{i+1}) - f(x_i)) < f(z); else go to 1. (Most
+//         points get this comparison's answer from a chord and a tangent
+//         that bound f on the layer, without the exponential:
+//         ziggurat::under_curve.)
 //    exp and log in steps 3-4 are ziggurat::portable_exp / portable_log
 //    (only +, -, *, / and exact scalings), not the libm's, so a stream is the
 //    same bits on every IEEE-754 platform; step 1-2 uses one multiply.

@@ -107,6 +107,9 @@ struct Tables {
   double x[kLayers + 1];  ///< x_0 .. x_128 (see above)
   double f[kLayers + 1];  ///< f(x_i)
   Layer layer[kLayers];   ///< {x_i 2^-53, x_{i+1}}
+  /// (f(x_{i+1}) - f(x_i)) / (x_i - x_{i+1}) for layers 1..127: the slope
+  /// of the wedge's chord per unit of x_i - z (under_curve).
+  double chord_slope[kLayers];
 };
 
 constexpr Tables make_tables() noexcept {
@@ -118,11 +121,46 @@ constexpr Tables make_tables() noexcept {
   t.x[kLayers] = 0.0;
   for (int i = 0; i <= kLayers; ++i) t.f[i] = density(t.x[i]);
   for (int i = 0; i < kLayers; ++i) t.layer[i] = {t.x[i] * 0x1.0p-53, t.x[i + 1]};
+  for (int i = 1; i < kLayers; ++i)
+    t.chord_slope[i] = (t.f[i + 1] - t.f[i]) / (t.x[i] - t.x[i + 1]);
   return t;
 }
 
 /// The tables, built by the compiler.
 inline constexpr Tables kTables = make_tables();
+
+/// The wedge test of step 4 (random.hpp) in layer i (1..127): whether the
+/// point (z, y), z in [x_{i+1}, x_i], y in [f(x_i), f(x_{i+1})], lies under
+/// the curve, y < density(z). The answer is that comparison's, always; most
+/// points get it without the exponential, from two lines that bound f on the
+/// layer's segment. f'' = (x^2 - 1) f, so f is convex where x >= 1 and
+/// concave where x <= 1; with dz = x_i - z >= 0,
+///  - the chord through (x_i, f(x_i)) and (x_{i+1}, f(x_{i+1})) lies above
+///    f on a convex segment and below it on a concave one;
+///  - the tangent at x_i, f(x_i) + x_i f(x_i) dz, lies below f on a convex
+///    segment and above it on a concave one.
+/// A point at least kWedgeMargin beyond a bound is decided by it. The lines,
+/// the tables and density() are each within a few ulps (1e-15 here, all
+/// values <= 1) of the exact functions, far inside the margin, so a decided
+/// point is one that y < density(z) decides the same way. The segment
+/// through x = 1 (both shapes) is always tested exactly.
+inline constexpr double kWedgeMargin = 0x1.0p-40;  // about 9.1e-13
+
+inline bool under_curve(int i, double z, double y) noexcept {
+  const double xi = kTables.x[i];
+  const double fi = kTables.f[i];
+  const double dz = xi - z;
+  const double chord = fi + kTables.chord_slope[i] * dz;
+  const double tangent = fi + xi * fi * dz;
+  if (kTables.x[i + 1] >= 1.0) {  // convex: tangent <= f <= chord
+    if (y >= chord + kWedgeMargin) return false;
+    if (y < tangent - kWedgeMargin) return true;
+  } else if (xi <= 1.0) {  // concave: chord <= f <= tangent
+    if (y < chord - kWedgeMargin) return true;
+    if (y >= tangent + kWedgeMargin) return false;
+  }
+  return y < density(z);
+}
 
 /// z >= 0 with the sign bit set when bit 7 of the draw b is.
 inline double with_sign(double z, std::uint64_t b) noexcept {
