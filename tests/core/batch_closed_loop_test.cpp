@@ -69,6 +69,9 @@ Case make_case(const std::string& plant_name, FeatureSpec spec,
   for (int t = 0; t < n; ++t) {
     ngrc::TrainOptions o;
     o.features = spec;
+    // M_train = 10 as in the paper, or twice the features where that is too
+    // few to train at alpha = 0.
+    if (spec.total_dim() > 10) o.data.train_points = 2 * spec.total_dim();
     o.seed = ngrc::derive_seed(seed, {static_cast<std::uint64_t>(t), 0});
     auto trained = ngrc::train_model(*c.plant, o);
     if (!trained.ok()) continue;
@@ -86,6 +89,8 @@ Case make_case(const std::string& plant_name, FeatureSpec spec,
                        ngrc::derive_seed(seed, {static_cast<std::uint64_t>(t), 1}),
                        static_cast<int>(rng.uniform() * static_cast<double>(c.targets.size()))});
   }
+  // Most models train: a case without cells would check nothing.
+  EXPECT_GE(2 * static_cast<int>(c.cells.size()), n) << plant_name;
   return c;
 }
 
@@ -193,6 +198,18 @@ TEST(BatchClosedLoop, GeneralSpecsMatchControlLoop) {
     spec.terms = {"abs(x)"};
     const auto p1 = DesiredTrajectory::fixed_point(*plant, spec, 1);
     check_case(make_case("lozi", spec, {p1}, 30, 1.2, 7));
+  }
+  // One state component (logistic), and a sampled flow of three (Rossler),
+  // both through Plant::step lane by lane, with divergent cells.
+  const std::pair<const char*, int> sizes[] = {{"logistic", 30}, {"rossler", 20}};
+  std::uint64_t seed = 8;
+  for (const auto& [name, cells] : sizes) {
+    const auto plant = ngrc::make_plant(name);
+    const FeatureSpec spec = ngrc::default_feature_spec(*plant);
+    const auto p1 = DesiredTrajectory::fixed_point(*plant, spec, 1);
+    const auto [diverged, with_rmse] = check_case(make_case(name, spec, {p1}, cells, 1.6, seed++));
+    EXPECT_GT(diverged, 0) << name;
+    EXPECT_GT(with_rmse, 0) << name;
   }
 }
 
