@@ -32,24 +32,20 @@ struct PaperLanes {
   double* next_y;
 };
 
+// One step of every lane. The arrays are parameters, each __restrict, so that
+// GCC vectorises the loop without run-time alias checks: through the
+// struct's members it would need 27 of them, more than it versions a loop
+// for (--param vect-max-version-for-alias-checks=10), and the loop stayed
+// scalar.
 template <bool Increment>
-void paper_step(const PaperLanes& p, std::size_t n, double c, double a, double b,
-                double g) noexcept {
-  const double* __restrict xs = p.x;
-  const double* __restrict ys = p.y;
-  const double* __restrict yo = p.out;
-  const double* __restrict w0 = p.w[0];
-  const double* __restrict w1 = p.w[1];
-  const double* __restrict w2 = p.w[2];
-  const double* __restrict w3 = p.w[3];
-  const double* __restrict w4 = p.w[4];
-  const double* __restrict w5 = p.w[5];
-  const double* __restrict kk = p.gain;
-  const double* __restrict pi = p.pinv;
-  const double* __restrict yd = p.y_des;
-  const double* __restrict ydn = p.y_des_next;
-  double* __restrict n0 = p.next_x;
-  double* __restrict n1 = p.next_y;
+void paper_lanes(std::size_t n, const double* __restrict xs, const double* __restrict ys,
+                 const double* __restrict yo, const double* __restrict w0,
+                 const double* __restrict w1, const double* __restrict w2,
+                 const double* __restrict w3, const double* __restrict w4,
+                 const double* __restrict w5, const double* __restrict kk,
+                 const double* __restrict pi, const double* __restrict yd,
+                 const double* __restrict ydn, double* __restrict n0, double* __restrict n1,
+                 double c, double a, double b, double g) noexcept {
   for (std::size_t l = 0; l < n; ++l) {
     const double xi = xs[l];
     const double yi = ys[l];
@@ -70,6 +66,13 @@ void paper_step(const PaperLanes& p, std::size_t n, double c, double a, double b
     n0[l] = 1.0 - a * xi * xi + yi + g * u;
     n1[l] = b * xi + 0.0;
   }
+}
+
+template <bool Increment>
+void paper_step(const PaperLanes& p, std::size_t n, double c, double a, double b,
+                double g) noexcept {
+  paper_lanes<Increment>(n, p.x, p.y, p.out, p.w[0], p.w[1], p.w[2], p.w[3], p.w[4], p.w[5], p.gain,
+                         p.pinv, p.y_des, p.y_des_next, p.next_x, p.next_y, c, a, b, g);
 }
 
 }  // namespace
@@ -336,8 +339,12 @@ void BatchClosedLoop::Impl::run_block(std::span<const std::size_t> slot_ids,
   std::vector<double> odd(n, 0.0);
   std::size_t dead = 0;
   std::size_t unsettled = n;  // lanes alive and not settled
+  // 1.0 for a lane alive and not settled, else 0.0: the settling test's
+  // vectorised pass reads it.
+  std::vector<double> pending(n, 1.0);
   std::vector<double> verdict(n, 0.0);
   std::vector<unsigned char> noisy(n, 0);
+  bool any_noisy = false;  // no lane draws noise: the noise pass is skipped
   std::vector<Rng> rng;
   rng.reserve(n);
   std::vector<int> tgt(n);
@@ -354,6 +361,7 @@ void BatchClosedLoop::Impl::run_block(std::span<const std::size_t> slot_ids,
       x[kk * n + l] = x0[kk * n + l] = slot_x0[sl * sx + kk];
       sigma[kk * n + l] = slot_sigma[sl * sx + kk];
       if (sigma[kk * n + l] != 0.0) noisy[l] = 1;
+      if (sigma[kk * n + l] != 0.0) any_noisy = true;
     }
     rng.emplace_back(slot_seed[sl]);
     tgt[l] = slot_target[sl];
@@ -423,6 +431,7 @@ void BatchClosedLoop::Impl::run_block(std::span<const std::size_t> slot_ids,
     };
     auto settle_lane = [&](std::size_t l) {
       settled[l] = i;
+      pending[l] = 0.0;
       --unsettled;
     };
     if (d_out == 1 && prefilter) {
@@ -434,6 +443,7 @@ void BatchClosedLoop::Impl::run_block(std::span<const std::size_t> slot_ids,
       // exactly: the same settling iteration, without a division per lane.
       const double* y = x.data() + static_cast<std::size_t>(spec.outputs[0]) * n;
       const double* yd = ydes.data();
+      const double* pend = pending.data();
       double* vd = verdict.data();
       const std::size_t lanes = n;
       for (std::size_t l = 0; l < lanes; ++l) {
@@ -444,10 +454,19 @@ void BatchClosedLoop::Impl::run_block(std::span<const std::size_t> slot_ids,
         const double outside = e > t * (1.0 + 1e-6) ? 0.0 : 2.0;
         const double decided = e < t * (1.0 - 1e-6) ? 1.0 : outside;
         const double in_range = ad >= 1e-100 ? (ad <= 1e100 ? (e <= 1e100 ? 1.0 : 0.0) : 0.0) : 0.0;
-        vd[l] = in_range != 0.0 ? decided : 2.0;  // 1: below, 0: above, 2: compute exactly
+        const double open = in_range != 0.0 ? decided : 2.0;
+        // 1: below, 2: compute exactly, 0: above, or not pending (dead or
+        // settled before).
+        vd[l] = pend[l] != 0.0 ? open : 0.0;
       }
+      // The bits of every verdict, ORed (in a pass of its own: within the
+      // loop above GCC makes it a conditional reduction, which it does not
+      // vectorise).
+      std::uint64_t any_open = 0;
+      for (std::size_t l = 0; l < lanes; ++l) any_open |= std::bit_cast<std::uint64_t>(vd[l]);
+      if (any_open == 0) return;  // most iterations: no lane to settle
       for (std::size_t l = 0; l < n; ++l) {
-        if (verdict[l] == 0.0 || settled[l] >= 0 || alive[l] == 0) continue;
+        if (verdict[l] == 0.0) continue;
         if (verdict[l] == 1.0 || exact(l) < settle) settle_lane(l);
       }
       return;
@@ -633,8 +652,8 @@ void BatchClosedLoop::Impl::run_block(std::span<const std::size_t> slot_ids,
     }
     // Process noise (advance): component by component from each lane's stream
     // (the Henon map's two components written out, the same draws in the
-    // same order).
-    if (henon) {
+    // same order). Skipped when no lane of the block draws.
+    if (any_noisy && henon) {
       double* n0 = next.data();
       double* n1 = next.data() + n;
       const double* sigma0 = sigma.data();
@@ -645,7 +664,7 @@ void BatchClosedLoop::Impl::run_block(std::span<const std::size_t> slot_ids,
         if (sigma0[l] != 0.0) n0[l] += stream.normal(sigma0[l]);
         if (sigma1[l] != 0.0) n1[l] += stream.normal(sigma1[l]);
       }
-    } else {
+    } else if (any_noisy) {
       for (std::size_t l = 0; l < n; ++l) {
         if (noisy[l] == 0 || alive[l] == 0) continue;
         for (int k = 0; k < ds; ++k) {
@@ -658,12 +677,16 @@ void BatchClosedLoop::Impl::run_block(std::span<const std::size_t> slot_ids,
     // diverged lane restarts from x0, so that its arithmetic stays finite;
     // its summary is final.
     // Flags as doubles (0 or 1) and an OR over their bits: both vectorise.
-    std::fill(bad.begin(), bad.end(), 0.0);
+    // The first component's pass sets the flags, the others' add to them.
     double* bp = bad.data();
+    const std::size_t lanes = n;
     for (int k = 0; k < ds; ++k) {
       const double* v = next.data() + static_cast<std::size_t>(k) * n;
-      const std::size_t lanes = n;
-      for (std::size_t l = 0; l < lanes; ++l) bp[l] = std::abs(v[l]) <= bound ? bp[l] : 1.0;
+      if (k == 0) {
+        for (std::size_t l = 0; l < lanes; ++l) bp[l] = std::abs(v[l]) <= bound ? 0.0 : 1.0;
+      } else {
+        for (std::size_t l = 0; l < lanes; ++l) bp[l] = std::abs(v[l]) <= bound ? bp[l] : 1.0;
+      }
     }
     std::uint64_t any_bad = 0;
     for (std::size_t l = 0; l < n; ++l) any_bad |= std::bit_cast<std::uint64_t>(bp[l]);
@@ -674,6 +697,7 @@ void BatchClosedLoop::Impl::run_block(std::span<const std::size_t> slot_ids,
           last[l] = i;
           ++dead;
           if (settled[l] < 0) --unsettled;
+          pending[l] = 0.0;
         }
       }
     }
