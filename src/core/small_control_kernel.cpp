@@ -18,7 +18,12 @@ double SmallControlKernel::run(const SmallControlKernel& k, const double* x, dou
     lin[q] = x[k.observed_[q]];
     o[p++] = lin[q];
   }
-  for (int m = 0; m < kMonomials; ++m) o[p++] = lin[k.first_[m]] * lin[k.second_[m]];
+  // The monomials x_a x_b, a <= b, in FeatureBuilder's lexicographic order
+  // (make() checks it). The indices are constants once the loops unroll, so
+  // lin and o stay in registers.
+  for (int a = 0; a < NObs; ++a) {
+    for (int b = a; b < NObs; ++b) o[p++] = lin[a] * lin[b];
+  }
   // F_hat = W_X O_X,i with Model::predict_free's two accumulators.
   double even = 0.0;
   double odd = 0.0;
@@ -57,12 +62,17 @@ std::optional<SmallControlKernel> SmallControlKernel::make(const Controller& con
   SmallControlKernel k;
   for (int q = 0; q < n_obs; ++q)
     k.observed_[static_cast<std::size_t>(q)] = spec.observed[static_cast<std::size_t>(q)];
+  // run() writes the monomials as (0, 0), (0, 1), ..., (1, 1), ...: refuse
+  // any builder whose order is not that one.
   const FeatureBuilder builder(spec);
-  for (int m = 0; m < builder.monomial_count(); ++m) {
-    const auto factors = builder.monomial_factors(m);
-    k.first_[static_cast<std::size_t>(m)] = factors[0];
-    k.second_[static_cast<std::size_t>(m)] = factors[1];
+  int m = 0;
+  for (int a = 0; a < n_obs; ++a) {
+    for (int b = a; b < n_obs; ++b, ++m) {
+      const auto factors = builder.monomial_factors(m);
+      if (factors.size() != 2 || factors[0] != a || factors[1] != b) return std::nullopt;
+    }
   }
+  if (m != builder.monomial_count()) return std::nullopt;
   const int n_x = spec.state_feature_dim();
   for (int j = 0; j < n_x; ++j)
     k.w_[static_cast<std::size_t>(j)] = model.weights()(0, spec.control_dim + j);

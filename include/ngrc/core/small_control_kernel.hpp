@@ -52,9 +52,6 @@ class SmallControlKernel {
 
   Kernel run_ = nullptr;
   std::array<int, kMaxObserved> observed_{};
-  // Monomial m is lin[first_[m]] * lin[second_[m]].
-  std::array<int, kMaxStateFeatures> first_{};
-  std::array<int, kMaxStateFeatures> second_{};
   std::array<double, kMaxStateFeatures> w_{};  // the row of W_X
   int output_ = 0;
   double constant_ = 1.0;
