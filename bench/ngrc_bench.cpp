@@ -29,7 +29,8 @@ ngrc::Model paper_model(const ngrc::Plant& plant) {
 
 // One closed-loop iteration: delay line -> features -> F_hat -> Eq. 8 -> plant
 // step -> divergence check. Tracks P_U2 with K = 0.9 from P_U1, restarting
-// the loop (outside the timing) every 1000 steps to stay in a realistic state.
+// the loop with ControlLoop::reset (timed, allocation-free) every 1000 steps
+// to stay in a realistic state, as BM_RefStepScalar restarts its state.
 void BM_ControlStep(benchmark::State& state) {
   const auto plant = ngrc::make_plant("henon");
   const ngrc::Model model = paper_model(*plant);
@@ -41,24 +42,12 @@ void BM_ControlStep(benchmark::State& state) {
   long steps = 0;
   const long before = g_heap.load();
   for (auto _ : state) {
-    if (++steps % 1000 == 0) {
-      state.PauseTiming();
-      loop = ngrc::ControlLoop(*plant, model, controller, target, std::span(x0.data(), 2), options);
-      state.ResumeTiming();
-    }
+    if (++steps % 1000 == 0) loop.reset(std::span(x0.data(), 2));
     benchmark::DoNotOptimize(loop.step());
     benchmark::DoNotOptimize(loop.state().data());
   }
-  const long restarts = steps / 1000;
-  // Each restart allocates the loop's workspace; subtract what that costs.
-  const long per_restart = [&] {
-    const long a = g_heap.load();
-    ngrc::ControlLoop probe(*plant, model, controller, target, std::span(x0.data(), 2), options);
-    return g_heap.load() - a;
-  }();
-  state.counters["allocs/step"] = benchmark::Counter(
-      static_cast<double>(g_heap.load() - before - restarts * per_restart - per_restart) /
-      static_cast<double>(steps));
+  state.counters["allocs/step"] =
+      benchmark::Counter(static_cast<double>(g_heap.load() - before) / static_cast<double>(steps));
 }
 BENCHMARK(BM_ControlStep);
 
@@ -434,11 +423,7 @@ void BM_ControlStepNoise(benchmark::State& state) {
   ngrc::ControlLoop loop(*plant, model, controller, target, std::span(x0.data(), 2), options);
   long steps = 0;
   for (auto _ : state) {
-    if (++steps % 1000 == 0) {
-      state.PauseTiming();
-      loop = ngrc::ControlLoop(*plant, model, controller, target, std::span(x0.data(), 2), options);
-      state.ResumeTiming();
-    }
+    if (++steps % 1000 == 0) loop.reset(std::span(x0.data(), 2));
     benchmark::DoNotOptimize(loop.step());
     benchmark::DoNotOptimize(loop.state().data());
   }

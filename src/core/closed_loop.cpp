@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <utility>
 #include <vector>
@@ -99,25 +100,44 @@ ControlLoop::ControlLoop(const Plant& plant, const Model& model, const Controlle
     : plant_(checked_clone(plant, model, controller, options)),
       controller_(controller, target, options.limits),
       sigma_(options.process_noise),
-      bound_(options.divergence_bound),
-      rng_(options.seed) {
-  if (static_cast<int>(x0.size()) != plant.state_dim()) {
+      bound_(std::min(options.divergence_bound, std::numeric_limits<double>::max())),
+      rng_(options.seed),
+      seed_(options.seed),
+      warmup_steps_(options.history == HistoryInit::warmup ? model.spec().history_length() - 1
+                                                           : 0) {
+  x_.resize(static_cast<std::size_t>(plant.state_dim()));
+  next_.resize(x_.size());
+  start(x0);
+}
+
+void ControlLoop::check_start_state(std::span<const double> x0) const {
+  if (x0.size() != x_.size()) {
     throw InputError(
         fmt::format("the start state has {} value(s), plant '{}' has state dimension {}", x0.size(),
-                    plant.name(), plant.state_dim()));
+                    plant_->name(), x_.size()));
   }
-  x_.assign(x0.begin(), x0.end());
-  next_.resize(x_.size());
-  if (options.history == HistoryInit::warmup) {
-    // (k-1)s uncontrolled steps; the controller sees every state but the
-    // last, which its first step() pushes as X_0.
-    const std::vector<double> zero(static_cast<std::size_t>(plant.control_dim()), 0.0);
-    for (int j = 0; j < model.spec().history_length() - 1; ++j) {
-      controller_.observe(x_);
-      advance(plant, x_, zero, sigma_, rng_, next_);
-      x_.swap(next_);
-    }
+}
+
+void ControlLoop::start(std::span<const double> x0) {
+  check_start_state(x0);
+  std::copy(x0.begin(), x0.end(), x_.begin());
+  // History warmup: (k-1)s uncontrolled steps (u = 0: the controller's last
+  // u before its first step); the controller sees every state but the last,
+  // which its first step() pushes as X_0.
+  for (int j = 0; j < warmup_steps_; ++j) {
+    controller_.observe(x_);
+    advance(*plant_, x_, controller_.last_control(), sigma_, rng_, next_);
+    x_.swap(next_);
   }
+}
+
+void ControlLoop::reset(std::span<const double> x0) {
+  check_start_state(x0);  // before anything changes
+  controller_.reset();
+  rng_ = Rng(seed_);
+  i_ = 0;
+  diverged_ = false;
+  start(x0);
 }
 
 bool ControlLoop::step() noexcept {
@@ -129,7 +149,8 @@ bool ControlLoop::step() noexcept {
     advance(*plant_, x_, u, sigma_, rng_, next_);
   }
   for (double v : next_) {
-    if (!std::isfinite(v) || std::abs(v) > bound_) {
+    // bound_ is finite, so this fails for NaN and +-inf too.
+    if (!(std::abs(v) <= bound_)) {
       diverged_ = true;
       return false;
     }
@@ -145,6 +166,8 @@ ControlLoop::ControlLoop(const ControlLoop& other)
       sigma_(other.sigma_),
       bound_(other.bound_),
       rng_(other.rng_),
+      seed_(other.seed_),
+      warmup_steps_(other.warmup_steps_),
       i_(other.i_),
       diverged_(other.diverged_),
       x_(other.x_),

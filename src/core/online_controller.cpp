@@ -71,13 +71,6 @@ void OnlineController::compute(std::span<const double> measurement, std::span<co
   ++steps_;
 }
 
-std::span<const double> OnlineController::step(std::span<const double> measurement) noexcept {
-  const int next_row = target_row_ + 1 == target_.period() ? 0 : target_row_ + 1;
-  compute(measurement, target_.row(target_row_), target_.row(next_row));
-  target_row_ = next_row;  // i mod period, kept incrementally (no division per step)
-  return u_;
-}
-
 void OnlineController::step(std::span<const double> measurement, std::span<const double> y_des,
                             std::span<const double> y_des_next, std::span<double> u) noexcept {
   compute(measurement, y_des, y_des_next);

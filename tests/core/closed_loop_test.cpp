@@ -536,4 +536,63 @@ TEST(ControlLoop, SteppingByHandEqualsRunClosedLoop) {
   }
 }
 
+// reset(x1) on a used loop, even a diverged one, must give what a new loop
+// built from x1 gives, bit for bit: the general path with two taps, history
+// warmup and noise (the stream restarts at the seed), and the paper's
+// fixed-size path.
+TEST(ControlLoop, ResetStartsAgainAsANewLoopWould) {
+  const Eigen::Vector2d x0(-1.0, 0.0);
+  const Eigen::Vector2d x1(0.1, 0.2);
+  ClosedLoopOptions warm;
+  warm.history = ngrc::HistoryInit::warmup;
+  warm.process_noise = {1e-3, 1e-3};
+  warm.seed = 17;
+  struct Setup {
+    const Model* model;
+    double k;
+    ClosedLoopOptions options;
+  };
+  for (const Setup& s : {Setup{&partial_model(), 0.5, warm}, Setup{&paper_model(), 0.7, {}},
+                         Setup{&paper_model(), 3.0, {}}}) {
+    const auto target = DesiredTrajectory::periodic_orbit(henon(), s.model->spec(), 2, 0);
+    const Controller controller(*s.model, Eigen::MatrixXd::Constant(1, 1, s.k));
+    ngrc::ControlLoop used(henon(), *s.model, controller, target, {x0.data(), 2}, s.options);
+    int stepped = 0;
+    while (stepped < 40 && used.step()) ++stepped;
+    EXPECT_EQ(used.diverged(), s.k > 1.0) << "K = " << s.k;
+    used.reset({x1.data(), 2});
+    ngrc::ControlLoop fresh(henon(), *s.model, controller, target, {x1.data(), 2}, s.options);
+    EXPECT_FALSE(used.diverged());
+    EXPECT_EQ(used.iteration(), 0);
+    EXPECT_EQ(used.controller().steps(), 0);
+    EXPECT_EQ(used.controller().target_index(), 0);
+    for (int i = 0; i < 30; ++i) {
+      SCOPED_TRACE(testing::Message() << "K = " << s.k << ", step " << i);
+      ASSERT_EQ(used.state()[0], fresh.state()[0]);
+      ASSERT_EQ(used.state()[1], fresh.state()[1]);
+      const bool a = used.step();
+      ASSERT_EQ(a, fresh.step());
+      if (!a) break;
+      ASSERT_EQ(used.last_control()[0], fresh.last_control()[0]);
+    }
+  }
+}
+
+TEST(ControlLoop, ResetRefusesAStartStateOfTheWrongSize) {
+  const auto target = DesiredTrajectory::fixed_point(henon(), paper_model().spec(), 2);
+  const Controller controller(paper_model(), Eigen::MatrixXd::Constant(1, 1, 0.7));
+  const Eigen::Vector2d x0(-1.0, 0.0);
+  ngrc::ControlLoop loop(henon(), paper_model(), controller, target, {x0.data(), 2}, {});
+  ASSERT_TRUE(loop.step());
+  const double x = loop.state()[0];
+  const Eigen::Vector3d three(0.0, 0.0, 0.0);
+  expect_input_error(
+      [&] {
+        loop.reset({three.data(), 3});
+      },
+      "the start state has 3 value(s), plant 'henon' has state dimension 2");
+  EXPECT_EQ(loop.iteration(), 1);
+  EXPECT_EQ(loop.state()[0], x);
+}
+
 }  // namespace

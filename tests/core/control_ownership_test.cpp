@@ -160,7 +160,7 @@ TEST(ControlLoopOwnership, TheControllerMustBeForTheModelsFeatures) {
       "the controller was built for a model with other features");
 }
 
-TEST(ControlLoopAllocation, StepDoesNotAllocate) {
+TEST(ControlLoopAllocation, StepAndResetDoNotAllocate) {
   if (!kHeapCounting) GTEST_SKIP() << kHeapCountingOff;
   const HenonMap plant({}, false);
   const auto target = DesiredTrajectory::fixed_point(plant, paper_model().spec(), 2);
@@ -172,6 +172,8 @@ TEST(ControlLoopAllocation, StepDoesNotAllocate) {
                      {x0.data(), 2}, options);
     const long before = g_heap.load();
     for (int i = 0; i < 1000; ++i) ASSERT_TRUE(loop.step());
+    loop.reset({x0.data(), 2});
+    for (int i = 0; i < 10; ++i) ASSERT_TRUE(loop.step());
     EXPECT_EQ(g_heap.load() - before, 0);
   }
 }

@@ -181,6 +181,12 @@ class ControlLoop {
   /// Advances one iteration; returns false (and stays put) once diverged.
   bool step() noexcept;
 
+  /// Starts again from x0 as a loop newly built with the same arguments
+  /// would: iteration 0, the controller reset, the noise stream at its seed,
+  /// the history warmup (if any) run again. Does not allocate. Throws
+  /// InputError if x0 has the wrong size (the loop is then unchanged).
+  void reset(std::span<const double> x0);
+
   [[nodiscard]] long iteration() const { return i_; }
   [[nodiscard]] std::span<const double> state() const { return x_; }
   /// u_i of the last step (zeros before the first), saturated.
@@ -195,11 +201,18 @@ class ControlLoop {
   std::unique_ptr<Plant> plant_;
   OnlineController controller_;
   std::vector<double> sigma_;
-  double bound_;
+  double bound_;  // min(divergence_bound, DBL_MAX)
   Rng rng_;
+  std::uint64_t seed_;
+  int warmup_steps_;  // (k - 1) s for HistoryInit::warmup, else 0
   long i_ = 0;
   bool diverged_ = false;
   std::vector<double> x_, next_;
+
+  // InputError unless x0 has state_dim() values.
+  void check_start_state(std::span<const double> x0) const;
+  // Checks x0, sets x_ to it and runs the warmup.
+  void start(std::span<const double> x0);
 };
 
 /// Runs `options.steps` iterations from x0 and records everything.

@@ -59,7 +59,21 @@ class OnlineController {
   /// u_i for the measurement X_i (state_dim() values): pushes X_i, builds the
   /// features, applies Eq. 8 with the target's points i and i+1, saturates,
   /// and advances the target. The span is valid until the next call.
-  std::span<const double> step(std::span<const double> measurement) noexcept;
+  std::span<const double> step(std::span<const double> measurement) noexcept {
+    const int next_row = target_row_ + 1 == target_.period() ? 0 : target_row_ + 1;
+    if (kernel_ && !limited_) {
+      // The fixed-size path, inline: one tap, so the delay line is the
+      // measurement itself; compute() does the same.
+      primed_ = true;
+      u_[0] = kernel_->control(measurement.data(), target_.row(target_row_)[0],
+                               target_.row(next_row)[0]);
+      ++steps_;
+    } else {
+      compute(measurement, target_.row(target_row_), target_.row(next_row));
+    }
+    target_row_ = next_row;  // i mod period, kept incrementally (no division per step)
+    return u_;
+  }
 
   /// As step(measurement), with Y_des,i and Y_des,i+1 given by the caller
   /// (output_dim() values each) instead of taken from the target; the target
