@@ -345,6 +345,7 @@ void BatchClosedLoop::Impl::run_block(std::span<const std::size_t> slot_ids,
   std::vector<double> verdict(n, 0.0);
   std::vector<unsigned char> noisy(n, 0);
   bool any_noisy = false;  // no lane draws noise: the noise pass is skipped
+  bool all_noisy = true;   // every lane draws on every component
   std::vector<Rng> rng;
   rng.reserve(n);
   std::vector<int> tgt(n);
@@ -362,6 +363,7 @@ void BatchClosedLoop::Impl::run_block(std::span<const std::size_t> slot_ids,
       sigma[kk * n + l] = slot_sigma[sl * sx + kk];
       if (sigma[kk * n + l] != 0.0) noisy[l] = 1;
       if (sigma[kk * n + l] != 0.0) any_noisy = true;
+      if (sigma[kk * n + l] == 0.0) all_noisy = false;
     }
     rng.emplace_back(slot_seed[sl]);
     tgt[l] = slot_target[sl];
@@ -658,11 +660,20 @@ void BatchClosedLoop::Impl::run_block(std::span<const std::size_t> slot_ids,
       double* n1 = next.data() + n;
       const double* sigma0 = sigma.data();
       const double* sigma1 = sigma.data() + n;
-      for (std::size_t l = 0; l < n; ++l) {
-        if (noisy[l] == 0 || alive[l] == 0) continue;
-        Rng& stream = rng[l];
-        if (sigma0[l] != 0.0) n0[l] += stream.normal(sigma0[l]);
-        if (sigma1[l] != 0.0) n1[l] += stream.normal(sigma1[l]);
+      if (all_noisy && dead == 0) {
+        // Every lane alive and drawing on both components: no tests.
+        for (std::size_t l = 0; l < n; ++l) {
+          Rng& stream = rng[l];
+          n0[l] += stream.normal(sigma0[l]);
+          n1[l] += stream.normal(sigma1[l]);
+        }
+      } else {
+        for (std::size_t l = 0; l < n; ++l) {
+          if (noisy[l] == 0 || alive[l] == 0) continue;
+          Rng& stream = rng[l];
+          if (sigma0[l] != 0.0) n0[l] += stream.normal(sigma0[l]);
+          if (sigma1[l] != 0.0) n1[l] += stream.normal(sigma1[l]);
+        }
       }
     } else if (any_noisy) {
       for (std::size_t l = 0; l < n; ++l) {
