@@ -18,25 +18,11 @@ namespace ngrc {
 
 namespace {
 
-// The paper's shape, one pass over the lanes (see run_block).
-struct PaperLanes {
-  const double* x;
-  const double* y;
-  const double* out;  // the output component: x or y
-  const double* w[6];
-  const double* gain;
-  const double* pinv;
-  const double* y_des;
-  const double* y_des_next;
-  double* next_x;
-  double* next_y;
-};
-
-// One step of every lane. The arrays are parameters, each __restrict, so that
-// GCC vectorises the loop without run-time alias checks: through the
-// struct's members it would need 27 of them, more than it versions a loop
-// for (--param vect-max-version-for-alias-checks=10), and the loop stayed
-// scalar.
+// The paper's shape, one step of every lane (see run_block). The arrays are
+// parameters, each __restrict, so that GCC vectorises the loop without
+// run-time alias checks: reached through a struct of pointers they needed 27,
+// more than it versions a loop for (--param
+// vect-max-version-for-alias-checks=10), and the loop stayed scalar.
 template <bool Increment>
 void paper_lanes(std::size_t n, const double* __restrict xs, const double* __restrict ys,
                  const double* __restrict yo, const double* __restrict w0,
@@ -66,13 +52,6 @@ void paper_lanes(std::size_t n, const double* __restrict xs, const double* __res
     n0[l] = 1.0 - a * xi * xi + yi + g * u;
     n1[l] = b * xi + 0.0;
   }
-}
-
-template <bool Increment>
-void paper_step(const PaperLanes& p, std::size_t n, double c, double a, double b,
-                double g) noexcept {
-  paper_lanes<Increment>(n, p.x, p.y, p.out, p.w[0], p.w[1], p.w[2], p.w[3], p.w[4], p.w[5], p.gain,
-                         p.pinv, p.y_des, p.y_des_next, p.next_x, p.next_y, c, a, b, g);
 }
 
 }  // namespace
@@ -312,7 +291,6 @@ void BatchClosedLoop::Impl::run_block(std::span<const std::size_t> slot_ids,
   const int taps = spec.taps;
   const int skip = spec.skip;
   const int length = spec.history_length();
-  const int n_lin = spec.linear_dim();
   const bool increment = spec.increment;
   const std::size_t n = slot_ids.size();
   auto rows = [n](std::size_t r) { return std::vector<double>(r * n, 0.0); };
@@ -361,9 +339,12 @@ void BatchClosedLoop::Impl::run_block(std::span<const std::size_t> slot_ids,
       const auto kk = static_cast<std::size_t>(k);
       x[kk * n + l] = x0[kk * n + l] = slot_x0[sl * sx + kk];
       sigma[kk * n + l] = slot_sigma[sl * sx + kk];
-      if (sigma[kk * n + l] != 0.0) noisy[l] = 1;
-      if (sigma[kk * n + l] != 0.0) any_noisy = true;
-      if (sigma[kk * n + l] == 0.0) all_noisy = false;
+      if (sigma[kk * n + l] != 0.0) {
+        noisy[l] = 1;
+        any_noisy = true;
+      } else {
+        all_noisy = false;
+      }
     }
     rng.emplace_back(slot_seed[sl]);
     tgt[l] = slot_target[sl];
@@ -498,16 +479,9 @@ void BatchClosedLoop::Impl::run_block(std::span<const std::size_t> slot_ids,
       const double* w3 = w2 + n;
       const double* w4 = w3 + n;
       const double* w5 = w4 + n;
-      const PaperLanes lanes{xs,          ys,
-                             yo,          {w0, w1, w2, w3, w4, w5},
-                             gain.data(), pinv.data(),
-                             ydes.data(), ydes_next.data(),
-                             next.data(), next.data() + n};
-      if (increment) {
-        paper_step<true>(lanes, n, c, a, b, g);
-      } else {
-        paper_step<false>(lanes, n, c, a, b, g);
-      }
+      auto* const lanes_step = increment ? &paper_lanes<true> : &paper_lanes<false>;
+      lanes_step(n, xs, ys, yo, w0, w1, w2, w3, w4, w5, gain.data(), pinv.data(), ydes.data(),
+                 ydes_next.data(), next.data(), next.data() + n, c, a, b, g);
     } else {
       // The delay line: the first measurement fills it (hold), later ones push.
       if (i == 0) {
@@ -563,7 +537,6 @@ void BatchClosedLoop::Impl::run_block(std::span<const std::size_t> slot_ids,
           op += n;
         }
       }
-      (void)n_lin;
       // F_hat = W_X O_X with two accumulators (Model::predict_free): lane by
       // lane the same sums in the same order, the lanes innermost.
       for (int r = 0; r < d_out; ++r) {

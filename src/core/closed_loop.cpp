@@ -107,6 +107,7 @@ ControlLoop::ControlLoop(const Plant& plant, const Model& model, const Controlle
                                                            : 0) {
   x_.resize(static_cast<std::size_t>(plant.state_dim()));
   next_.resize(x_.size());
+  check_start_state(x0);
   start(x0);
 }
 
@@ -119,7 +120,6 @@ void ControlLoop::check_start_state(std::span<const double> x0) const {
 }
 
 void ControlLoop::start(std::span<const double> x0) {
-  check_start_state(x0);
   std::copy(x0.begin(), x0.end(), x_.begin());
   // History warmup: (k-1)s uncontrolled steps (u = 0: the controller's last
   // u before its first step); the controller sees every state but the last,

@@ -48,9 +48,7 @@ void OnlineController::observe(std::span<const double> measurement) noexcept {
 void OnlineController::compute(std::span<const double> measurement, std::span<const double> y_des,
                                std::span<const double> y_des_next) noexcept {
   if (kernel_) {
-    // One tap: the delay line is the measurement itself.
-    primed_ = true;
-    u_[0] = kernel_->control(measurement.data(), y_des[0], y_des_next[0]);
+    kernel_control(measurement.data(), y_des[0], y_des_next[0]);
   } else {
     observe(measurement);
     history_.linear(lin_);

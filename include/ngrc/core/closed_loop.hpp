@@ -211,7 +211,7 @@ class ControlLoop {
 
   // InputError unless x0 has state_dim() values.
   void check_start_state(std::span<const double> x0) const;
-  // Checks x0, sets x_ to it and runs the warmup.
+  // Sets x_ to x0 (checked) and runs the warmup.
   void start(std::span<const double> x0);
 };
 

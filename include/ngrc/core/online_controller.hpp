@@ -62,11 +62,8 @@ class OnlineController {
   std::span<const double> step(std::span<const double> measurement) noexcept {
     const int next_row = target_row_ + 1 == target_.period() ? 0 : target_row_ + 1;
     if (kernel_ && !limited_) {
-      // The fixed-size path, inline: one tap, so the delay line is the
-      // measurement itself; compute() does the same.
-      primed_ = true;
-      u_[0] = kernel_->control(measurement.data(), target_.row(target_row_)[0],
-                               target_.row(next_row)[0]);
+      // compute() without limits to apply, inline.
+      kernel_control(measurement.data(), target_.row(target_row_)[0], target_.row(next_row)[0]);
       ++steps_;
     } else {
       compute(measurement, target_.row(target_row_), target_.row(next_row));
@@ -113,6 +110,12 @@ class OnlineController {
  private:
   void compute(std::span<const double> measurement, std::span<const double> y_des,
                std::span<const double> y_des_next) noexcept;
+  // u on the fixed-size path (kernel_ set): one tap, so the delay line is
+  // the measurement itself.
+  void kernel_control(const double* measurement, double y_des, double y_des_next) noexcept {
+    primed_ = true;
+    u_[0] = kernel_->control(measurement, y_des, y_des_next);
+  }
 
   Controller controller_;
   DesiredTrajectory target_;
