@@ -24,6 +24,7 @@ foreach(source ${sources})
 endforeach()
 
 # fixed_order.hpp and all_finite.hpp are internal to ngrc::core (src/core):
-# their property tests read them from there.
+# the property tests that use them read them from there.
 target_include_directories(fixed_order_property_test PRIVATE ${PROJECT_SOURCE_DIR}/src/core)
 target_include_directories(all_finite_property_test PRIVATE ${PROJECT_SOURCE_DIR}/src/core)
+target_include_directories(small_svd_property_test PRIVATE ${PROJECT_SOURCE_DIR}/src/core)

@@ -7,7 +7,8 @@
 //     |g_p^T g_q| <= eps |g_p| |g_q|,
 // with the rotation of Rutishauser's formulas (zeta = (|g_q|^2 - |g_p|^2) /
 // (2 g_p^T g_q), t = sign(zeta) / (|zeta| + sqrt(1 + zeta^2)),
-// c = 1 / sqrt(1 + t^2), s = c t), in cyclic row order. Then s_j = |g_j|,
+// c = 1 / sqrt(1 + t^2), s = c t), in cyclic row order (run in wavefront
+// order, which gives the same bits: small_svd.cpp). Then s_j = |g_j|,
 // u_j = g_j / s_j, sorted by decreasing s_j. The squared norms of the pair
 // are computed afresh with its product: the cheaper update |g_p|^2 -=
 // t g_p^T g_q loses a column that rotates towards zero, and the sweeps then
@@ -25,12 +26,17 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
+#include <cstddef>
+#include <cstdint>
 
 namespace ngrc {
 
 class SmallSvd {
  public:
   static constexpr Eigen::Index kMaxCols = 16;
+  /// Pairs of columns rotated in one sweep, n (n - 1) / 2 at most.
+  static constexpr std::size_t kMaxPairs = kMaxCols * (kMaxCols - 1) / 2;
   /// Sweeps before compute() gives up (converged() false); cyclic Jacobi
   /// converges quadratically, in 5 to 10 sweeps for these sizes.
   static constexpr int kMaxSweeps = 64;
@@ -54,6 +60,11 @@ class SmallSvd {
   Eigen::MatrixXd v_;
   Eigen::VectorXd s_;
   Eigen::MatrixXd scratch_;  // G or V before sorting
+  // The pairs of a sweep in wavefront order (small_svd.cpp), for pairs_for_
+  // columns.
+  std::array<std::array<std::uint8_t, 2>, kMaxPairs> pairs_{};
+  int pair_count_ = 0;
+  Eigen::Index pairs_for_ = -1;
   int sweeps_ = 0;
   bool converged_ = false;
 };
