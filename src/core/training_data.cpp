@@ -374,6 +374,33 @@ void TrainingDataGenerator::write_datasets(std::size_t used, TrainingData& out) 
   }
 }
 
+void TrainingDataGenerator::rewrite_datasets(TrainingData& data) {
+  const int ds = plant_.state_dim();
+  const int du = plant_.control_dim();
+  const Eigen::Index total =
+      static_cast<Eigen::Index>(options_.train_points) + options_.test_points;
+  Eigen::Index samples = 0;
+  for (std::size_t s = 0; s < data.segments.size(); ++s) {
+    const TrainingSegment& seg = data.segments[s];
+    if (seg.states.cols() != ds || seg.controls.cols() != du ||
+        seg.states.rows() != seg.controls.rows() + 1) {
+      throw InputError(fmt::format(
+          "training data: segment {} has states {} x {} and controls {} x {}; this plant needs "
+          "{} state and {} control columns and one more state row than control rows",
+          s, seg.states.rows(), seg.states.cols(), seg.controls.rows(), seg.controls.cols(), ds,
+          du));
+    }
+    samples += sample_count(spec_, seg.controls);
+  }
+  if (samples != total) {
+    throw InputError(fmt::format(
+        "training data: the segments hold {} samples, the generator writes train_points + "
+        "test_points = {}",
+        samples, total));
+  }
+  write_datasets(data.segments.size(), data);
+}
+
 void TrainingDataGenerator::generate(Rng& rng, TrainingData& out) {
   // Eigen::Index (64-bit) throughout: the counts are capped (validate) but
   // their sum with the delay warm-up exceeds int for the largest values.

@@ -59,18 +59,19 @@ struct SweepSetup {
         ds(plant->state_dim()) {}
 };
 
-// One reading of one dataset d (drawn at noise level sigma with M_train =
-// m_train from the trial seed `seed`): its test targets or measured states,
-// then the alpha search. `factor` is the factorisation of d.train, made by
-// the first reading that fits d.train itself (all but measured noise) and
-// shared by the others.
+// One reading of one dataset d (drawn by `generator` at noise level sigma
+// with M_train = m_train from the trial seed `seed`): its test targets or
+// measured states, then the alpha search. `factor` is the factorisation of
+// d.train, made by the first reading that fits d.train itself (all but
+// measured noise) and shared by the others; `measured` holds the measured
+// copy of d, its storage reused trial after trial.
 PredictionTrial evaluate(const PredictionSweepConfig& config, const SweepSetup& setup,
-                         const TrainingData& d, std::optional<AlphaSearchFactor>& factor,
+                         TrainingDataGenerator& generator, const TrainingData& d,
+                         TrainingData& measured, std::optional<AlphaSearchFactor>& factor,
                          double sigma, int m_train, std::uint64_t seed) {
   const Plant& plant = *setup.plant;
   const FeatureSpec& spec = setup.spec;
   const int ds = setup.ds;
-  const int m_test = config.training.test_points;
   const AlphaSearchOptions& search = config.alpha_search;
   PredictionTrial trial;
   trial.restarts = d.restarts;
@@ -103,22 +104,21 @@ PredictionTrial evaluate(const PredictionSweepConfig& config, const SweepSetup& 
     }
     best = train_factor().search(d.test.features, targets, search);
   } else if (config.noise == NoiseReading::measurement && sigma > 0.0) {
-    // The map runs clean; every measured state carries N(0, sigma^2).
+    // The map runs clean; every measured state carries N(0, sigma^2). The
+    // samples are rebuilt from the measured states, the first m_train of
+    // them the training set and the rest the test set.
     Rng meas(derive_seed(seed, {1}));
-    std::vector<TrainingSegment> measured = d.segments;
-    for (TrainingSegment& piece : measured) {
+    measured.segments = d.segments;
+    for (TrainingSegment& piece : measured.segments) {
       for (Eigen::Index r = 0; r < piece.states.rows(); ++r) {
         for (Eigen::Index k = 0; k < piece.states.cols(); ++k) {
           piece.states(r, k) += meas.normal(sigma);
         }
       }
     }
-    const Dataset all = dataset_from_segments(spec, measured);
-    const Eigen::MatrixXd train_features = all.features.leftCols(m_train);
-    const Eigen::MatrixXd train_targets = all.targets.leftCols(m_train);
-    const Eigen::MatrixXd test_features = all.features.rightCols(m_test);
-    const Eigen::MatrixXd test_targets = all.targets.rightCols(m_test);
-    best = select_alpha(train_features, train_targets, test_features, test_targets, search);
+    generator.rewrite_datasets(measured);
+    best = select_alpha(measured.train.features, measured.train.targets, measured.test.features,
+                        measured.test.targets, search);
   } else {
     best = train_factor().search(d.test.features, d.test.targets, search);
   }
@@ -212,6 +212,7 @@ std::vector<PredictionSweepResult> run_prediction_sweeps(
     struct ThreadData {
       std::vector<std::unique_ptr<TrainingDataGenerator>> generators;
       TrainingData data;
+      TrainingData measured;
     };
     tbb::enumerable_thread_specific<ThreadData> local;
     const RunOutcome outcome =
@@ -237,8 +238,8 @@ std::vector<PredictionSweepResult> run_prediction_sweeps(
           const TrainingData& d = mine.data;
           std::optional<AlphaSearchFactor> factor;
           for (std::size_t i = 0; i < members.size(); ++i) {
-            trials[i][g * n + t] =
-                evaluate(configs[members[i]], setup, d, factor, sigma, m_train, seed);
+            trials[i][g * n + t] = evaluate(configs[members[i]], setup, *generator, d,
+                                            mine.measured, factor, sigma, m_train, seed);
           }
         });
     for (std::size_t i = 0; i < members.size(); ++i) {

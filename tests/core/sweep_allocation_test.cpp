@@ -110,6 +110,34 @@ TEST(SweepAllocations, RepeatedDataGenerationDoesNotAllocate) {
   }
 }
 
+// Fig. 3's measurement reading: the measured copy of a dataset, taken into
+// kept storage, and its samples rewritten, without allocating once the
+// storage has held a dataset of the shape.
+TEST(SweepAllocations, RewritingMeasuredDataDoesNotAllocate) {
+  if (!kHeapCounting) GTEST_SKIP() << kHeapCountingOff;
+  ngrc::TrainOptions o;
+  o.data.on_escape = ngrc::EscapeAction::discard;
+  o.data.test_points = 5;
+  ngrc::TrainingDataGenerator generator(kHenon, o.features, o.data);
+  ngrc::TrainingData data;
+  ngrc::TrainingData measured;
+  ngrc::Rng warm(1);
+  generator.generate(warm, data);
+  measured.segments = data.segments;
+  generator.rewrite_datasets(measured);
+  for (std::uint64_t seed = 2; seed < 20; ++seed) {
+    ngrc::Rng rng(seed);
+    generator.generate(rng, data);
+    EXPECT_EQ(allocations([&] {
+                measured.segments = data.segments;
+                measured.segments.front().states(0, 0) += 1e-3;
+                generator.rewrite_datasets(measured);
+              }),
+              0)
+        << "seed " << seed;
+  }
+}
+
 // After its first fit, a RidgeWorkspace fits new data of the same shape
 // without allocating into a reused RidgeFit, and with exactly one
 // allocation (the weights) into a fresh one: the QR, the condition number,

@@ -13,9 +13,11 @@
 #include <string>
 #include <vector>
 
+#include "ngrc/core/error.hpp"
 #include "ngrc/core/plants/henon.hpp"
 #include "ngrc/core/random.hpp"
 #include "ngrc/core/train.hpp"
+#include "ngrc/core/training_data.hpp"
 
 namespace {
 
@@ -226,6 +228,87 @@ TEST(TrainingDataGenerator, MatchesGenerateTrainingData) {
     expect_same_data(reused, fresh);
     EXPECT_EQ(a.next(), b.next());  // the same draws were taken
   }
+}
+
+// rewrite_datasets after measurement noise on every state (Fig. 3's
+// measurement reading): the samples are those of dataset_from_segments on the
+// changed segments, the first train_points the training set, bit for bit;
+// with the states unchanged it writes what generate() wrote. Segments with
+// escapes (several per dataset) and two delay taps, whose samples read the
+// states before them.
+TEST(TrainingDataGenerator, RewriteGivesTheSamplesOfTheChangedSegments) {
+  const TrainOptions o = escaping(ngrc::EscapeAction::segment, 2, 4);
+  ngrc::TrainingDataGenerator generator(kHenon, o.features, o.data);
+  ngrc::TrainingData data;
+  std::size_t most_segments = 0;
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    ngrc::Rng rng(seed);
+    generator.generate(rng, data);
+    ASSERT_TRUE(data.complete);
+    most_segments = std::max(most_segments, data.segments.size());
+    const ngrc::TrainingData generated = data;
+    generator.rewrite_datasets(data);
+    expect_same_data(data, generated);
+    ngrc::Rng noise(seed + 100);
+    for (ngrc::TrainingSegment& piece : data.segments) {
+      for (Eigen::Index i = 0; i < piece.states.size(); ++i) piece.states(i) += noise.normal(1e-3);
+    }
+    generator.rewrite_datasets(data);
+    const ngrc::Dataset all = ngrc::dataset_from_segments(o.features, data.segments);
+    const Eigen::Index m = o.data.train_points;
+    EXPECT_TRUE(same(data.train.features, all.features.leftCols(m)));
+    EXPECT_TRUE(same(data.train.targets, all.targets.leftCols(m)));
+    EXPECT_TRUE(same(data.test.features, all.features.rightCols(all.size() - m)));
+    EXPECT_TRUE(same(data.test.targets, all.targets.rightCols(all.size() - m)));
+    EXPECT_FALSE(same(data.train.features, generated.train.features));
+  }
+  EXPECT_GT(most_segments, 1U);  // escapes did split some datasets
+}
+
+TEST(TrainingDataGenerator, RewriteRefusesSegmentsThatDoNotFit) {
+  TrainOptions o;  // M_train = 10
+  o.data.on_escape = ngrc::EscapeAction::discard;
+  o.data.test_points = 4;
+  ngrc::TrainingDataGenerator generator(kHenon, o.features, o.data);
+  ngrc::TrainingData data;
+  ngrc::Rng rng(1);
+  generator.generate(rng, data);
+  ASSERT_EQ(data.segments.size(), 1U);
+  const ngrc::TrainingData generated = data;
+
+  ngrc::TrainingData short_one = generated;
+  ngrc::TrainingSegment& piece = short_one.segments.front();
+  piece.states.conservativeResize(piece.states.rows() - 1, Eigen::NoChange);
+  piece.controls.conservativeResize(piece.controls.rows() - 1, Eigen::NoChange);
+  EXPECT_THROW(
+      {
+        try {
+          generator.rewrite_datasets(short_one);
+        } catch (const ngrc::InputError& e) {
+          EXPECT_STREQ(e.what(),
+                       "training data: the segments hold 13 samples, the generator writes "
+                       "train_points + test_points = 14");
+          throw;
+        }
+      },
+      ngrc::InputError);
+
+  ngrc::TrainingData wide = generated;
+  wide.segments.front().states.conservativeResize(Eigen::NoChange, 3);
+  EXPECT_THROW(
+      {
+        try {
+          generator.rewrite_datasets(wide);
+        } catch (const ngrc::InputError& e) {
+          EXPECT_STREQ(e.what(),
+                       "training data: segment 0 has states 15 x 3 and controls 14 x 1; this "
+                       "plant needs 2 state and 1 control columns and one more state row than "
+                       "control rows");
+          throw;
+        }
+      },
+      ngrc::InputError);
 }
 
 }  // namespace

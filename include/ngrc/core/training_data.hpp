@@ -164,6 +164,14 @@ class TrainingDataGenerator {
   TrainingDataGenerator(const Plant& plant, const FeatureSpec& spec,
                         const TrainingDataOptions& options);
   void generate(Rng& rng, TrainingData& out);
+  /// Writes data.train and data.test again from data.segments, as generate()
+  /// wrote them: for a dataset of this generator whose states were changed
+  /// afterwards (measurement noise added to every state, Fig. 3). The samples
+  /// are dataset_from_segments' split after train_points, written in place
+  /// (no allocation when the shapes are those of the last call). Throws
+  /// InputError if the segments do not fit this generator's plant, or do not
+  /// hold train_points + test_points samples.
+  void rewrite_datasets(TrainingData& data);
 
  private:
   // One step from x_: draws u_ and the noise into next_; true if next_ escaped.
