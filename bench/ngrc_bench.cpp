@@ -243,6 +243,21 @@ void BM_AlphaSearchOnSharedFactor(benchmark::State& state) {
 }
 BENCHMARK(BM_AlphaSearchOnSharedFactor);
 
+// The same search on a factor and a projection of the test features made
+// once (AlphaSearchFactor::Projection): what each further reading with other
+// test targets or another grid costs (Fig. 3's clean-test and coarse-grid
+// readings share both with its main reading).
+void BM_AlphaSearchOnSharedProjection(benchmark::State& state) {
+  const auto data = fig3_dataset();
+  const ngrc::AlphaSearchFactor factor(data.train.features, data.train.targets);
+  const ngrc::AlphaSearchFactor::Projection projection = factor.project(data.test.features);
+  for (auto _ : state) {
+    auto r = factor.search(projection, data.test.targets);
+    benchmark::DoNotOptimize(r.alpha);
+  }
+}
+BENCHMARK(BM_AlphaSearchOnSharedProjection);
+
 }  // namespace
 
 // ---- Reference kernels (issue 9): the limit the library is measured against --

@@ -853,21 +853,161 @@ AlphaSearchFactor::AlphaSearchFactor(AlphaSearchFactor&&) noexcept = default;
 AlphaSearchFactor& AlphaSearchFactor::operator=(AlphaSearchFactor&&) noexcept = default;
 AlphaSearchFactor::~AlphaSearchFactor() = default;
 
+// The test side of a search (ridge.hpp, AlphaSearchFactor::Projection).
+//
+// The test residual b diag(filter) c - Y_test^T with b = O_test^T V
+// (M_te x r), stacked over outputs q, is bc filter - y with
+// bc = [b diag(c(:,0)); b diag(c(:,1)); ...]. With a QR of bc (once per
+// test feature set), bc P = Q_b R_b, and z = Q_b^T y,
+//     |bc filter - y|^2 = |R_b P^T filter - z_head|^2 + |z_tail|^2,
+// so a candidate costs one triangular r x r product, without allocation.
+// P^T filter is the filter of the permuted singular values s_b = P^T s.
+// bc does not depend on the test targets: searches for other targets on the
+// same test features (Fig. 3's readings) share it and its QR, and each
+// forms only its z.
+struct AlphaSearchFactor::Projection::Impl {
+  const AlphaSearchFactor::Impl* factor = nullptr;
+  const Eigen::MatrixXd& test_features;
+  // A degenerate factor or non-finite test features: every search returns
+  // fit_ridge's verdict on the training data.
+  bool unusable = false;
+  bool fixed = false;
+  Eigen::Index m_te = 0;
+  Eigen::Index k_b = 0;
+  Eigen::Index rows = 0;  // of bc, m_te * d_out
+  PivotedQr qr_fixed;
+  Eigen::HouseholderQR<Eigen::MatrixXd> qr_eigen;
+  Eigen::VectorXd s_b;
+
+  Impl(const AlphaSearchFactor::Impl& f, const Eigen::MatrixXd& features)
+      : factor(&f), test_features(features) {
+    if (f.train_features.rows() != test_features.rows()) {
+      throw InputError("alpha search: training and test matrices have inconsistent sizes");
+    }
+    if (test_features.cols() == 0) {
+      throw InputError("alpha search: needs at least one test sample");
+    }
+    unusable = f.degenerate || !detail::all_finite(test_features);
+    if (unusable) return;
+    const Eigen::Index n = f.n;
+    const Eigen::VectorXd& s = f.s;
+    const Eigen::MatrixXd& v = f.v;
+    const Eigen::MatrixXd& c = f.c;
+    const Eigen::Index r = s.size();
+    fixed = fixed_order_design(n);
+    m_te = test_features.cols();
+    const Eigen::Index d_out = c.cols();
+    Eigen::MatrixXd bc(m_te * d_out, r);
+    rows = bc.rows();
+    k_b = std::min(bc.rows(), r);
+    s_b.resize(r);
+    if (fixed) {
+      // b(t, j) = fixed_order::dot(O_test(:, t), V(:, j), n). Up to
+      // kProjectionLanes singular vectors, all j of one t at once
+      // (fixed_order::dot_lanes on V^T padded with zero lanes, the same bits),
+      // n = 4, 7 and 10 unrolled at compile time.
+      if (r <= static_cast<Eigen::Index>(kProjectionLanes)) {
+        const double* vr = f.v_rows.data();
+        // c with zero rows below it, one lane per singular vector.
+        Eigen::Matrix<double, static_cast<int>(kProjectionLanes), Eigen::Dynamic> c_lanes =
+            Eigen::Matrix<double, static_cast<int>(kProjectionLanes), Eigen::Dynamic>::Zero(
+                static_cast<Eigen::Index>(kProjectionLanes), d_out);
+        c_lanes.topRows(r) = c;
+        std::array<double, kProjectionLanes> bt{};
+        for (Eigen::Index t = 0; t < m_te; ++t) {
+          const double* x = test_features.col(t).data();
+          switch (n) {
+            case 4: fixed_order::dot_lanes<4>(x, vr, n, bt); break;
+            case 7: fixed_order::dot_lanes<7>(x, vr, n, bt); break;
+            case 10: fixed_order::dot_lanes<10>(x, vr, n, bt); break;
+            default: fixed_order::dot_lanes<Eigen::Dynamic>(x, vr, n, bt); break;
+          }
+          for (Eigen::Index q = 0; q < d_out; ++q) {
+            std::array<double, kProjectionLanes> scaled{};
+            for (std::size_t l = 0; l < kProjectionLanes; ++l) scaled[l] = bt[l] * c_lanes(l, q);
+            double* out = bc.data() + q * m_te + t;
+            for (Eigen::Index j = 0; j < r; ++j)
+              out[j * bc.rows()] = scaled[static_cast<std::size_t>(j)];
+          }
+        }
+      } else {
+        for (Eigen::Index j = 0; j < r; ++j) {
+          for (Eigen::Index t = 0; t < m_te; ++t) {
+            const double bt = fixed_order::dot(test_features.col(t).data(), v.col(j).data(), n);
+            for (Eigen::Index q = 0; q < d_out; ++q) bc(q * m_te + t, j) = bt * c(j, q);
+          }
+        }
+      }
+      qr_fixed.compute(bc, 0.0);  // its rank is not used
+      for (Eigen::Index j = 0; j < r; ++j) s_b(j) = s(qr_fixed.permutation(j));
+    } else {
+      const Eigen::MatrixXd b = test_features.transpose() * v;
+      for (Eigen::Index q = 0; q < d_out; ++q) {
+        bc.middleRows(q * m_te, m_te) = b * c.col(q).asDiagonal();
+      }
+      qr_eigen.compute(bc);
+      s_b = s;
+    }
+  }
+
+  // R_b (its first k_b rows, on and above the diagonal) and z = Q_b^T y for
+  // the test targets y stacked over outputs.
+  const Eigen::MatrixXd& r_b() const { return fixed ? qr_fixed.packed() : qr_eigen.matrixQR(); }
+  void project_targets(const Eigen::MatrixXd& test_targets, Eigen::MatrixXd& z) const {
+    z.resize(rows, 1);
+    for (Eigen::Index q = 0; q < test_targets.rows(); ++q) {
+      z.col(0).segment(q * m_te, m_te) = test_targets.row(q).transpose();
+    }
+    if (fixed) {
+      qr_fixed.apply_qt(z, k_b);
+    } else {
+      z.applyOnTheLeft(qr_eigen.householderQ().adjoint());
+    }
+  }
+};
+
+AlphaSearchFactor::Projection::Projection(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+AlphaSearchFactor::Projection::Projection(Projection&&) noexcept = default;
+AlphaSearchFactor::Projection& AlphaSearchFactor::Projection::operator=(Projection&&) noexcept =
+    default;
+AlphaSearchFactor::Projection::~Projection() = default;
+
+AlphaSearchFactor::Projection AlphaSearchFactor::project(
+    const Eigen::MatrixXd& test_features) const {
+  return Projection(std::make_unique<Projection::Impl>(*impl_, test_features));
+}
+
 AlphaSearchResult AlphaSearchFactor::search(const Eigen::MatrixXd& test_features,
                                             const Eigen::MatrixXd& test_targets,
                                             const AlphaSearchOptions& options) const {
   const Impl& f = *impl_;
-  const Eigen::MatrixXd& train_features = f.train_features;
-  const Eigen::MatrixXd& train_targets = f.train_targets;
   options.validate();
   if (test_features.cols() != test_targets.cols() ||
-      train_features.rows() != test_features.rows() ||
-      train_targets.rows() != test_targets.rows()) {
+      f.train_features.rows() != test_features.rows() ||
+      f.train_targets.rows() != test_targets.rows()) {
     throw InputError("alpha search: training and test matrices have inconsistent sizes");
   }
   if (test_features.cols() == 0) throw InputError("alpha search: needs at least one test sample");
+  return search(project(test_features), test_targets, options);
+}
+
+AlphaSearchResult AlphaSearchFactor::search(const Projection& test,
+                                            const Eigen::MatrixXd& test_targets,
+                                            const AlphaSearchOptions& options) const {
+  const Impl& f = *impl_;
+  const Projection::Impl& tp = *test.impl_;
+  if (tp.factor != &f) {
+    throw std::invalid_argument("AlphaSearchFactor::search: the projection is of another factor");
+  }
+  const Eigen::MatrixXd& train_features = f.train_features;
+  const Eigen::MatrixXd& train_targets = f.train_targets;
+  const Eigen::MatrixXd& test_features = tp.test_features;
+  options.validate();
+  if (test_features.cols() != test_targets.cols() || train_targets.rows() != test_targets.rows()) {
+    throw InputError("alpha search: training and test matrices have inconsistent sizes");
+  }
   AlphaSearchResult best;
-  if (f.degenerate || !detail::all_finite(test_features) || !detail::all_finite(test_targets)) {
+  if (tp.unusable || !detail::all_finite(test_targets)) {
     best.fit = fit_ridge(train_features, train_targets, 0.0);
     best.test_rmse = std::numeric_limits<double>::quiet_NaN();
     return best;
@@ -893,76 +1033,13 @@ AlphaSearchResult AlphaSearchFactor::search(const Eigen::MatrixXd& test_features
     }
   };
 
-  // The test residual b diag(filter) c - Y_test^T with b = O_test^T V
-  // (M_te x r), stacked over outputs q, is bc filter - y with
-  // bc = [b diag(c(:,0)); b diag(c(:,1)); ...]. With a QR of bc (once),
-  // bc P = Q_b R_b, and z = Q_b^T y,
-  //     |bc filter - y|^2 = |R_b P^T filter - z_head|^2 + |z_tail|^2,
-  // so a candidate costs one triangular r x r product, without allocation.
-  // P^T filter is the filter of the permuted singular values s_b = P^T s.
-  const Eigen::Index m_te = test_features.cols();
   const Eigen::Index d_out = c.cols();
-  Eigen::MatrixXd bc(m_te * d_out, r);
-  Eigen::MatrixXd z(m_te * d_out, 1);
-  for (Eigen::Index q = 0; q < d_out; ++q) {
-    z.col(0).segment(q * m_te, m_te) = test_targets.row(q).transpose();
-  }
-  const Eigen::Index k_b = std::min(bc.rows(), r);
-  Eigen::MatrixXd r_b;  // its first k_b rows: R_b on and above the diagonal
-  Eigen::VectorXd s_b(r);
-  if (fixed) {
-    // b(t, j) = fixed_order::dot(O_test(:, t), V(:, j), n). Up to
-    // kProjectionLanes singular vectors, all j of one t at once
-    // (fixed_order::dot_lanes on V^T padded with zero lanes, the same bits),
-    // n = 4, 7 and 10 unrolled at compile time.
-    if (r <= static_cast<Eigen::Index>(kProjectionLanes)) {
-      const double* vr = f.v_rows.data();
-      // c with zero rows below it, one lane per singular vector.
-      Eigen::Matrix<double, static_cast<int>(kProjectionLanes), Eigen::Dynamic> c_lanes =
-          Eigen::Matrix<double, static_cast<int>(kProjectionLanes), Eigen::Dynamic>::Zero(
-              static_cast<Eigen::Index>(kProjectionLanes), d_out);
-      c_lanes.topRows(r) = c;
-      std::array<double, kProjectionLanes> bt{};
-      for (Eigen::Index t = 0; t < m_te; ++t) {
-        const double* x = test_features.col(t).data();
-        switch (n) {
-          case 4: fixed_order::dot_lanes<4>(x, vr, n, bt); break;
-          case 7: fixed_order::dot_lanes<7>(x, vr, n, bt); break;
-          case 10: fixed_order::dot_lanes<10>(x, vr, n, bt); break;
-          default: fixed_order::dot_lanes<Eigen::Dynamic>(x, vr, n, bt); break;
-        }
-        for (Eigen::Index q = 0; q < d_out; ++q) {
-          std::array<double, kProjectionLanes> scaled{};
-          for (std::size_t l = 0; l < kProjectionLanes; ++l) scaled[l] = bt[l] * c_lanes(l, q);
-          double* out = bc.data() + q * m_te + t;
-          for (Eigen::Index j = 0; j < r; ++j)
-            out[j * bc.rows()] = scaled[static_cast<std::size_t>(j)];
-        }
-      }
-    } else {
-      for (Eigen::Index j = 0; j < r; ++j) {
-        for (Eigen::Index t = 0; t < m_te; ++t) {
-          const double bt = fixed_order::dot(test_features.col(t).data(), v.col(j).data(), n);
-          for (Eigen::Index q = 0; q < d_out; ++q) bc(q * m_te + t, j) = bt * c(j, q);
-        }
-      }
-    }
-    PivotedQr qr_b;
-    qr_b.compute(bc, 0.0);  // its rank is not used
-    qr_b.apply_qt(z, k_b);
-    r_b = qr_b.packed();
-    for (Eigen::Index j = 0; j < r; ++j) s_b(j) = s(qr_b.permutation(j));
-  } else {
-    const Eigen::MatrixXd b = test_features.transpose() * v;
-    for (Eigen::Index q = 0; q < d_out; ++q) {
-      bc.middleRows(q * m_te, m_te) = b * c.col(q).asDiagonal();
-    }
-    const Eigen::HouseholderQR<Eigen::MatrixXd> qr_b(bc);
-    z.applyOnTheLeft(qr_b.householderQ().adjoint());
-    r_b = qr_b.matrixQR();
-    s_b = s;
-  }
-  const double floor_sq = fixed_order::squared_norm(z.data() + k_b, bc.rows() - k_b);
+  const Eigen::Index k_b = tp.k_b;
+  const Eigen::MatrixXd& r_b = tp.r_b();
+  const Eigen::VectorXd& s_b = tp.s_b;
+  Eigen::MatrixXd z;
+  tp.project_targets(test_targets, z);
+  const double floor_sq = fixed_order::squared_norm(z.data() + k_b, tp.rows - k_b);
   // No filter gets below the part of y outside the span of bc; every computed
   // RMSE is >= floor_rmse (fl(e + f) >= f for e >= 0).
   const double floor_rmse = std::sqrt(floor_sq / count);

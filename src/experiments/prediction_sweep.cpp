@@ -2,7 +2,8 @@
 // M_train for several noise levels sigma_d, alpha selected per trial on the
 // test RMSE (ridge.hpp, select_alpha). Sweeps that draw the same data
 // (run_prediction_sweeps) generate each dataset once, factor its training
-// design once (AlphaSearchFactor) and evaluate every reading on it.
+// design and project its test features once (AlphaSearchFactor) and
+// evaluate every reading on them.
 #include <fmt/format.h>
 #include <oneapi/tbb/enumerable_thread_specific.h>
 #include <cmath>
@@ -63,12 +64,15 @@ struct SweepSetup {
 // with M_train = m_train from the trial seed `seed`): its test targets or
 // measured states, then the alpha search. `factor` is the factorisation of
 // d.train, made by the first reading that fits d.train itself (all but
-// measured noise) and shared by the others; `measured` holds the measured
-// copy of d, its storage reused trial after trial.
+// measured noise) and shared by the others, and `projection` the projection
+// of d.test.features on it, shared the same way (only the test targets
+// differ between those readings); `measured` holds the measured copy of d,
+// its storage reused trial after trial.
 PredictionTrial evaluate(const PredictionSweepConfig& config, const SweepSetup& setup,
                          TrainingDataGenerator& generator, const TrainingData& d,
                          TrainingData& measured, std::optional<AlphaSearchFactor>& factor,
-                         double sigma, int m_train, std::uint64_t seed) {
+                         std::optional<AlphaSearchFactor::Projection>& projection, double sigma,
+                         int m_train, std::uint64_t seed) {
   const Plant& plant = *setup.plant;
   const FeatureSpec& spec = setup.spec;
   const int ds = setup.ds;
@@ -80,6 +84,10 @@ PredictionTrial evaluate(const PredictionSweepConfig& config, const SweepSetup& 
   auto train_factor = [&]() -> const AlphaSearchFactor& {
     if (!factor) factor.emplace(d.train.features, d.train.targets);
     return *factor;
+  };
+  auto test_projection = [&]() -> const AlphaSearchFactor::Projection& {
+    if (!projection) projection.emplace(train_factor().project(d.test.features));
+    return *projection;
   };
   if (config.noise == NoiseReading::process_clean_test) {
     // Test targets without the noise of the step they predict:
@@ -102,7 +110,7 @@ PredictionTrial evaluate(const PredictionSweepConfig& config, const SweepSetup& 
         targets(q, j) = spec.increment ? next[out] - x[out] : next[out];
       }
     }
-    best = train_factor().search(d.test.features, targets, search);
+    best = train_factor().search(test_projection(), targets, search);
   } else if (config.noise == NoiseReading::measurement && sigma > 0.0) {
     // The map runs clean; every measured state carries N(0, sigma^2). The
     // samples are rebuilt from the measured states, the first m_train of
@@ -120,7 +128,7 @@ PredictionTrial evaluate(const PredictionSweepConfig& config, const SweepSetup& 
     best = select_alpha(measured.train.features, measured.train.targets, measured.test.features,
                         measured.test.targets, search);
   } else {
-    best = train_factor().search(d.test.features, d.test.targets, search);
+    best = train_factor().search(test_projection(), d.test.targets, search);
   }
   if (best.fit.ok()) {
     trial.rmse = best.test_rmse;
@@ -237,9 +245,11 @@ std::vector<PredictionSweepResult> run_prediction_sweeps(
           generator->generate(rng, mine.data);
           const TrainingData& d = mine.data;
           std::optional<AlphaSearchFactor> factor;
+          std::optional<AlphaSearchFactor::Projection> projection;
           for (std::size_t i = 0; i < members.size(); ++i) {
-            trials[i][g * n + t] = evaluate(configs[members[i]], setup, *generator, d,
-                                            mine.measured, factor, sigma, m_train, seed);
+            trials[i][g * n + t] =
+                evaluate(configs[members[i]], setup, *generator, d, mine.measured, factor,
+                         projection, sigma, m_train, seed);
           }
         });
     for (std::size_t i = 0; i < members.size(); ++i) {

@@ -373,6 +373,101 @@ TEST(AlphaSearchFactor, OneFactorServesManySearchesBitForBit) {
   }
 }
 
+// A projection of one set of test features serves searches for any test
+// targets and options on it (Fig. 3's readings share one): each equals a
+// fresh select_alpha, bit for bit, in any order. The paper's 7 features
+// (fixed-order kernels) and 20 random features (Eigen's path); the targets
+// as drawn, perturbed, with two outputs, and non-finite (fit_ridge's verdict,
+// a NaN RMSE).
+TEST(AlphaSearchFactor, AProjectionServesSearchesForEveryTargetBitForBit) {
+  ngrc::AlphaSearchOptions coarse;
+  coarse.points_per_decade = 1;
+  coarse.refine_iterations = 3;
+  const std::vector<ngrc::AlphaSearchOptions> options{{}, coarse};
+  const ngrc::TrainingData d = henon_data(10, 50, 4, {1e-3, 1e-3});
+  struct Case {
+    Eigen::MatrixXd train_features, train_targets, test_features;
+    std::vector<Eigen::MatrixXd> test_targets;
+  };
+  std::vector<Case> cases;
+  cases.push_back({d.train.features,
+                   d.train.targets,
+                   d.test.features,
+                   {d.test.targets, d.test.targets + 1e-2 * gaussian(1, 50, 41)}});
+  const Eigen::MatrixXd w = gaussian(2, 20, 42);
+  const Eigen::MatrixXd wide_train = gaussian(20, 60, 43);
+  const Eigen::MatrixXd wide_test = gaussian(20, 30, 44);
+  cases.push_back({wide_train,
+                   w * wide_train + 0.3 * gaussian(2, 60, 45),
+                   wide_test,
+                   {w * wide_test, 0.8 * w * wide_test + 0.1 * gaussian(2, 30, 46)}});
+  for (std::size_t k = 0; k < cases.size(); ++k) {
+    Case& c = cases[k];
+    Eigen::MatrixXd non_finite = c.test_targets.front();
+    non_finite(0, 1) = std::numeric_limits<double>::quiet_NaN();
+    c.test_targets.push_back(non_finite);
+    const ngrc::AlphaSearchFactor factor(c.train_features, c.train_targets);
+    const ngrc::AlphaSearchFactor::Projection projection = factor.project(c.test_features);
+    for (int pass = 0; pass < 2; ++pass) {
+      for (std::size_t i = 0; i < c.test_targets.size() * options.size(); ++i) {
+        const std::size_t j = pass == 0 ? i : c.test_targets.size() * options.size() - 1 - i;
+        const Eigen::MatrixXd& targets = c.test_targets[j / options.size()];
+        const ngrc::AlphaSearchOptions& o = options[j % options.size()];
+        const auto expected =
+            ngrc::select_alpha(c.train_features, c.train_targets, c.test_features, targets, o);
+        expect_same_search(factor.search(projection, targets, o), expected,
+                           "case " + std::to_string(k) + ", search " + std::to_string(j));
+        if (j / options.size() + 1 == c.test_targets.size()) {
+          EXPECT_TRUE(std::isnan(expected.test_rmse));
+        } else {
+          EXPECT_TRUE(expected.fit.ok());
+        }
+      }
+    }
+  }
+}
+
+TEST(AlphaSearchFactor, AProjectionIsCheckedAgainstItsFactorAndTargets) {
+  const auto d = henon_data(10, 5, 1);
+  const ngrc::AlphaSearchFactor factor(d.train.features, d.train.targets);
+  const ngrc::AlphaSearchFactor other(d.train.features, d.train.targets);
+  const ngrc::AlphaSearchFactor::Projection projection = factor.project(d.test.features);
+  try {
+    (void)other.search(projection, d.test.targets);
+    ADD_FAILURE() << "a projection of another factor was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "AlphaSearchFactor::search: the projection is of another factor");
+  }
+  const std::string sizes = "alpha search: training and test matrices have inconsistent sizes";
+  for (const Eigen::MatrixXd& targets : {Eigen::MatrixXd(d.test.targets.leftCols(4)),
+                                         Eigen::MatrixXd(Eigen::MatrixXd::Zero(2, 5))}) {
+    try {
+      (void)factor.search(projection, targets);
+      ADD_FAILURE() << "test targets of " << targets.rows() << " x " << targets.cols()
+                    << " were accepted";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.what(), sizes);
+    }
+  }
+  const Eigen::MatrixXd six_rows = d.test.features.topRows(6);
+  try {
+    (void)factor.project(six_rows);
+    ADD_FAILURE() << "test features of 6 rows were accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.what(), sizes);
+  }
+  const Eigen::MatrixXd none(7, 0);
+  try {
+    (void)factor.project(none);
+    ADD_FAILURE() << "test features without a sample were accepted";
+  } catch (const InputError& e) {
+    EXPECT_STREQ(e.what(), "alpha search: needs at least one test sample");
+  }
+  ngrc::AlphaSearchOptions o;
+  o.points_per_decade = 0;
+  EXPECT_THROW((void)factor.search(projection, d.test.targets, o), InputError);
+}
+
 TEST(AlphaSearchFactor, NonFiniteTrainingDataGiveFitRidgesStatusOnEverySearch) {
   auto d = henon_data(10, 5, 1);
   d.train.features(2, 3) = std::numeric_limits<double>::infinity();

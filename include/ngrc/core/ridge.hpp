@@ -265,9 +265,40 @@ class AlphaSearchFactor {
   AlphaSearchFactor& operator=(const AlphaSearchFactor&) = delete;
   ~AlphaSearchFactor();
 
+  /// The test side of searches on one set of test features: O_test^T V
+  /// scaled by U^T Y^T and its QR (select_alpha). Searches for several
+  /// test targets on the same test features (Fig. 3's clean-test and
+  /// coarse-grid readings) share it. It refers to this factor and to
+  /// test_features, which must outlive it; a moved-from one may only be
+  /// assigned to or destroyed.
+  class Projection {
+   public:
+    Projection(Projection&&) noexcept;
+    Projection& operator=(Projection&&) noexcept;
+    Projection(const Projection&) = delete;
+    Projection& operator=(const Projection&) = delete;
+    ~Projection();
+
+   private:
+    friend class AlphaSearchFactor;
+    struct Impl;
+    explicit Projection(std::unique_ptr<Impl> impl);
+    std::unique_ptr<Impl> impl_;
+  };
+
+  /// Throws InputError when test_features has another row count than the
+  /// training features, or no column.
+  [[nodiscard]] Projection project(const Eigen::MatrixXd& test_features) const;
+  Projection project(const Eigen::MatrixXd&& test_features) const = delete;
+
   /// select_alpha(train_features, train_targets, test_features,
   /// test_targets, options) on the stored factorisation.
   [[nodiscard]] AlphaSearchResult search(const Eigen::MatrixXd& test_features,
+                                         const Eigen::MatrixXd& test_targets,
+                                         const AlphaSearchOptions& options = {}) const;
+  /// The same search on a projection of its test features, bit for bit.
+  /// Throws std::invalid_argument for a projection made by another factor.
+  [[nodiscard]] AlphaSearchResult search(const Projection& test,
                                          const Eigen::MatrixXd& test_targets,
                                          const AlphaSearchOptions& options = {}) const;
 
