@@ -294,10 +294,14 @@ ReproduceResult reproduce(const ReproduceOptions& options) {
       }
     }
   }
+  const bool overridden = options.seed.has_value() || options.trials.has_value();
   for (auto& base : bases) {
     apply_overrides(base, options);
     const std::string name = name_of(base);
-    validate_config(base, name);
+    // Before anything runs. The paper's own configs were validated when
+    // paper_config parsed them (their orbit searches are a few percent of
+    // the reproduction), so they are validated again only with an override.
+    if (!defaults || overridden) validate_config(base, name);
     plan.emplace_back(name, base);
     if (defaults && options.alternatives) {
       for (auto& alt : alternatives_for(base)) {
