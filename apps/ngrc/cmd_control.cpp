@@ -17,6 +17,7 @@
 #include "ngrc/core/csv.hpp"
 #include "ngrc/core/desired_trajectory.hpp"
 #include "ngrc/core/io.hpp"
+#include "ngrc/core/orbits.hpp"
 #include "ngrc/core/output_folder.hpp"
 #include "ngrc/core/random.hpp"
 #include "ngrc/experiments/target_syntax.hpp"
@@ -89,8 +90,9 @@ int run_control(const ControlFlags& flags, Context& ctx) {
 
   const bool from_x0 = flags.x0_option->count() > 0;
   const std::string start_text = from_x0 ? flags.x0 : flags.start;
-  const Eigen::VectorXd x0 = parse_state(start_text, *plant, from_x0 ? "--x0" : "--start");
-  const DesiredTrajectory target = parse_target(flags.target, *plant, spec, "--target");
+  OrbitCatalog orbits(*plant);  // one orbit search per period for both
+  const Eigen::VectorXd x0 = parse_state(start_text, orbits, from_x0 ? "--x0" : "--start");
+  const DesiredTrajectory target = parse_target(flags.target, orbits, spec, "--target");
   const Eigen::MatrixXd gain = parse_gain(flags.gain, spec.output_dim(), "--gain");
 
   // The results folder is checked (and its temporary made) before the work,

@@ -42,11 +42,23 @@ DesiredTrajectory::DesiredTrajectory(Eigen::MatrixXd points, std::string descrip
 
 DesiredTrajectory DesiredTrajectory::fixed_point(const Plant& plant, const FeatureSpec& spec,
                                                  int number) {
-  const PeriodicOrbit orbit = find_orbit(plant, 1, number);
+  OrbitCatalog orbits(plant);
+  return fixed_point(orbits, spec, number);
+}
+
+DesiredTrajectory DesiredTrajectory::fixed_point(OrbitCatalog& orbits, const FeatureSpec& spec,
+                                                 int number) {
+  const PeriodicOrbit& orbit = orbits.orbit(1, number);
   return DesiredTrajectory(project(orbit.points, spec), fmt::format("fixed point {}", number));
 }
 
 DesiredTrajectory DesiredTrajectory::periodic_orbit(const Plant& plant, const FeatureSpec& spec,
+                                                    int period, int phase) {
+  OrbitCatalog orbits(plant);
+  return periodic_orbit(orbits, spec, period, phase);
+}
+
+DesiredTrajectory DesiredTrajectory::periodic_orbit(OrbitCatalog& orbits, const FeatureSpec& spec,
                                                     int period, int phase) {
   if (period < 1 || period > kMaxOrbitPeriod) {
     throw InputError(fmt::format("period must be in 1..{}, got {}", kMaxOrbitPeriod, period));
@@ -55,8 +67,8 @@ DesiredTrajectory DesiredTrajectory::periodic_orbit(const Plant& plant, const Fe
     throw InputError(fmt::format("the orbit has {} point(s), asked to start at point {}", period,
                                  static_cast<long>(phase) + 1));
   }
-  const PeriodicOrbit orbit = find_orbit(plant, period, 1);
-  Eigen::MatrixXd rotated(period, plant.state_dim());
+  const PeriodicOrbit& orbit = orbits.orbit(period, 1);
+  Eigen::MatrixXd rotated(period, orbits.plant().state_dim());
   for (int r = 0; r < period; ++r) rotated.row(r) = orbit.points.row((r + phase) % period);
   return DesiredTrajectory(project(rotated, spec),
                            fmt::format("period-{} orbit from point {}", period, phase + 1));

@@ -262,12 +262,21 @@ std::vector<PeriodicOrbit> find_periodic_orbits(const Plant& plant, const OrbitO
 }
 
 PeriodicOrbit find_orbit(const Plant& plant, int period, int number) {
-  OrbitOptions options;
-  options.period = period;
-  const auto orbits = find_periodic_orbits(plant, options);
+  OrbitCatalog catalog(plant);
+  return catalog.orbit(period, number);
+}
+
+const PeriodicOrbit& OrbitCatalog::orbit(int period, int number) {
+  auto found = by_period_.find(period);
+  if (found == by_period_.end()) {
+    OrbitOptions options;
+    options.period = period;
+    found = by_period_.emplace(period, find_periodic_orbits(plant_, options)).first;
+  }
+  const std::vector<PeriodicOrbit>& orbits = found->second;
   if (number < 1 || number > static_cast<int>(orbits.size())) {
     throw InputError(fmt::format("plant '{}' has {} {} of period {}, asked for number {}",
-                                 plant.name(), orbits.size(),
+                                 plant_.name(), orbits.size(),
                                  period == 1 ? "fixed point(s)" : "orbit(s)", period, number));
   }
   return orbits[static_cast<std::size_t>(number - 1)];

@@ -7,6 +7,7 @@
 #include "control_setup.hpp"
 #include "ngrc/core/error.hpp"
 #include "ngrc/core/io.hpp"
+#include "ngrc/core/orbits.hpp"
 #include "ngrc/experiments/experiments.hpp"
 #include "ngrc/experiments/target_syntax.hpp"
 
@@ -71,9 +72,12 @@ ControlSetup check_task(const SettingLocator& at, const PlantConfig& plant_confi
   if (target.empty()) {
     fail(at, "target", "required: fixed:N | orbit:P[@J] | seq:v1,v2,... | file:PATH");
   }
-  DesiredTrajectory desired = parse_target(target, *plant, spec, at("target"));
+  // One orbit search per period for both (a target fixed:2 and a start
+  // fixed:1 read the same fixed points).
+  OrbitCatalog orbits(*plant);
+  DesiredTrajectory desired = parse_target(target, orbits, spec, at("target"));
   if (start.empty()) fail(at, "start", "required: fixed:N or comma-separated values");
-  Eigen::VectorXd x0 = parse_state(start, *plant, at("start"));
+  Eigen::VectorXd x0 = parse_state(start, orbits, at("start"));
   return ControlSetup{std::move(plant), std::move(spec), std::move(desired), std::move(x0)};
 }
 

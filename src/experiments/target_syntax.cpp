@@ -38,8 +38,8 @@ double number(std::string_view text, std::string_view name) {
   return parse_finite_double(trim(text), name);
 }
 
-// `plant` may be null for a target that needs none (seq:, file:).
-DesiredTrajectory parse_target_for(std::string_view text, const Plant* plant,
+// `orbits` may be null for a target that needs no plant (seq:, file:).
+DesiredTrajectory parse_target_for(std::string_view text, OrbitCatalog* orbits,
                                    const FeatureSpec& spec, std::string_view what) {
   return with_source(what, text, [&] {
     const std::size_t colon = text.find(':');
@@ -49,12 +49,12 @@ DesiredTrajectory parse_target_for(std::string_view text, const Plant* plant,
     const std::string_view kind = text.substr(0, colon);
     const std::string_view arg = text.substr(colon + 1);
     const int d_out = spec.output_dim();
-    if (plant == nullptr && (kind == "fixed" || kind == "orbit")) {
+    if (orbits == nullptr && (kind == "fixed" || kind == "orbit")) {
       throw InputError(fmt::format("a {}: target needs the plant, and none is known", kind));
     }
     if (kind == "fixed") {
       const int n = bounded_int(arg, "the fixed point number", 1, INT_MAX);
-      const DesiredTrajectory t = DesiredTrajectory::fixed_point(*plant, spec, n);
+      const DesiredTrajectory t = DesiredTrajectory::fixed_point(*orbits, spec, n);
       return DesiredTrajectory(t.points(), std::string(text));
     }
     if (kind == "orbit") {
@@ -64,7 +64,7 @@ DesiredTrajectory parse_target_for(std::string_view text, const Plant* plant,
                             ? 1
                             : bounded_int(arg.substr(at + 1), "start point", 1, period);
       const DesiredTrajectory t =
-          DesiredTrajectory::periodic_orbit(*plant, spec, period, start - 1);
+          DesiredTrajectory::periodic_orbit(*orbits, spec, period, start - 1);
       return DesiredTrajectory(t.points(), std::string(text));
     }
     if (kind == "seq") {
@@ -97,7 +97,13 @@ DesiredTrajectory parse_target_for(std::string_view text, const Plant* plant,
 
 DesiredTrajectory parse_target(std::string_view text, const Plant& plant, const FeatureSpec& spec,
                                std::string_view what) {
-  return parse_target_for(text, &plant, spec, what);
+  OrbitCatalog orbits(plant);
+  return parse_target_for(text, &orbits, spec, what);
+}
+
+DesiredTrajectory parse_target(std::string_view text, OrbitCatalog& orbits, const FeatureSpec& spec,
+                               std::string_view what) {
+  return parse_target_for(text, &orbits, spec, what);
 }
 
 DesiredTrajectory parse_target(std::string_view text, const FeatureSpec& spec,
@@ -106,10 +112,16 @@ DesiredTrajectory parse_target(std::string_view text, const FeatureSpec& spec,
 }
 
 Eigen::VectorXd parse_state(std::string_view text, const Plant& plant, std::string_view what) {
+  OrbitCatalog orbits(plant);
+  return parse_state(text, orbits, what);
+}
+
+Eigen::VectorXd parse_state(std::string_view text, OrbitCatalog& orbits, std::string_view what) {
+  const Plant& plant = orbits.plant();
   return with_source(what, text, [&]() -> Eigen::VectorXd {
     if (text.starts_with("fixed:")) {
       const int n = bounded_int(text.substr(6), "the fixed point number", 1, INT_MAX);
-      return find_orbit(plant, 1, n).points.row(0).transpose();
+      return orbits.orbit(1, n).points.row(0).transpose();
     }
     const auto parts = split(text, ',');
     if (static_cast<int>(parts.size()) != plant.state_dim()) {

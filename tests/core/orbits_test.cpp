@@ -15,6 +15,7 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "ngrc/core/error.hpp"
@@ -311,6 +312,50 @@ class RecordingContraction final : public ngrc::Plant {
   int d_;
   ngrc::PlantInfo info_{.name = "contraction"};
 };
+
+// A catalog searches each period once, on its first request, and answers
+// as find_orbit does: the contraction's Jacobian calls count its searches.
+// Its one fixed point is 0, and it has no orbit of period 2; the errors come
+// from the period's one search, not from a new one.
+TEST(OrbitCatalog, SearchesEachPeriodOnceAndAnswersAsFindOrbit) {
+  const RecordingContraction plant(2);
+  ngrc::OrbitCatalog orbits(plant);
+  EXPECT_EQ(&orbits.plant(), &plant);
+  EXPECT_EQ(plant.jacobian_points.size(), 0U);  // nothing searched before a request
+  const ngrc::PeriodicOrbit& zero = orbits.orbit(1, 1);
+  EXPECT_EQ(zero.points, Eigen::MatrixXd::Zero(1, 2));
+  const std::size_t one_search = plant.jacobian_points.size();
+  EXPECT_GT(one_search, 0U);
+  EXPECT_EQ(&orbits.orbit(1, 1), &zero);
+  const auto expect_error = [&](int period, int number, const std::string& message) {
+    try {
+      (void)orbits.orbit(period, number);
+      ADD_FAILURE() << "orbit(" << period << ", " << number << ") was found";
+    } catch (const ngrc::InputError& e) {
+      EXPECT_EQ(e.what(), message);
+    }
+  };
+  expect_error(1, 2, "plant 'contraction' has 1 fixed point(s) of period 1, asked for number 2");
+  EXPECT_EQ(plant.jacobian_points.size(), one_search);
+  expect_error(2, 1, "plant 'contraction' has 0 orbit(s) of period 2, asked for number 1");
+  const std::size_t two_searches = plant.jacobian_points.size();
+  EXPECT_GT(two_searches, one_search);
+  expect_error(2, 1, "plant 'contraction' has 0 orbit(s) of period 2, asked for number 1");
+  EXPECT_EQ(plant.jacobian_points.size(), two_searches);
+  expect_error(0, 1, "period must be in 1..64, got 0");
+
+  // The Henon map's orbits, bit for bit those of find_orbit.
+  const ngrc::HenonMap henon({}, false);
+  ngrc::OrbitCatalog henon_orbits(henon);
+  for (const auto [period, number] : {std::pair{1, 2}, {1, 1}, {4, 1}, {2, 1}}) {
+    const ngrc::PeriodicOrbit expected = ngrc::find_orbit(henon, period, number);
+    const ngrc::PeriodicOrbit& got = henon_orbits.orbit(period, number);
+    EXPECT_EQ(got.period, expected.period);
+    EXPECT_EQ(got.points, expected.points);
+    EXPECT_EQ(got.multipliers, expected.multipliers);
+    EXPECT_EQ(got.residual, expected.residual);
+  }
+}
 
 // Every Newton start lies in the override box (margin 0), none in the
 // plant's own region [-1, 1]^2.

@@ -9,6 +9,7 @@
 #include <fstream>
 
 #include "ngrc/core/error.hpp"
+#include "ngrc/core/orbits.hpp"
 #include "ngrc/core/plants/henon.hpp"
 #include "test_helpers.hpp"
 
@@ -148,6 +149,31 @@ TEST(ParseState, ErrorsStartWithTheSource) {
   bad("1,", "is not a number");
   bad("fixed:9", "asked for number 9");
   bad("fixed:x", "is not an integer");
+}
+
+// A target and a start state parsed on one catalog (as an experiment's
+// setup is) read the plant's orbits from it: the same points as parsed on the
+// plant, bit for bit, and the same errors, with the source first.
+TEST(ParseOnACatalog, GivesWhatThePlantGives) {
+  const FeatureSpec spec;
+  ngrc::OrbitCatalog orbits(kHenon);
+  for (const char* text : {"fixed:2", "fixed:1", "orbit:4@3", "seq:0.5,0.25"}) {
+    EXPECT_EQ(ngrc::parse_target(text, orbits, spec, "--target").points(),
+              ngrc::parse_target(text, kHenon, spec, "--target").points())
+        << text;
+  }
+  for (const char* text : {"fixed:1", "fixed:2", "0.25,-1"}) {
+    EXPECT_EQ(ngrc::parse_state(text, orbits, "--start"),
+              ngrc::parse_state(text, kHenon, "--start"))
+        << text;
+  }
+  expect_error_from(
+      [&] { (void)ngrc::parse_state("fixed:3", orbits, "--start"); },
+      "--start 'fixed:3': ", "plant 'henon' has 2 fixed point(s) of period 1, asked for number 3");
+  expect_error_from([&] { (void)ngrc::parse_target("orbit:3", orbits, spec, "--target"); },
+                    "--target 'orbit:3': ", "plant 'henon' has 0 orbit(s) of period 3");
+  expect_error_from([&] { (void)ngrc::parse_state("1", orbits, "--start"); },
+                    "--start '1': ", "1 value(s), plant 'henon' has state dimension 2");
 }
 
 // ---- parse_gain ------------------------------------------------------------------------

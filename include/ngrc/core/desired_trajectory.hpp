@@ -15,6 +15,7 @@
 #include <string_view>
 
 #include "ngrc/core/features.hpp"
+#include "ngrc/core/orbits.hpp"
 #include "ngrc/core/plant.hpp"
 
 namespace ngrc {
@@ -49,6 +50,11 @@ class DesiredTrajectory {
   /// is point phase, Y_des,1 point phase + 1, ... Throws InputError for a period
   /// outside 1..kMaxOrbitPeriod, a phase outside 0..period-1 or no such orbit.
   static DesiredTrajectory periodic_orbit(const Plant& plant, const FeatureSpec& spec, int period,
+                                          int phase);
+  /// The same two on the orbits of a catalog (orbits.hpp), which searches
+  /// each period of its plant once for all of them.
+  static DesiredTrajectory fixed_point(OrbitCatalog& orbits, const FeatureSpec& spec, int number);
+  static DesiredTrajectory periodic_orbit(OrbitCatalog& orbits, const FeatureSpec& spec, int period,
                                           int phase);
 
   /// Reads a CSV (csv.hpp) of one row per point and one column per output;

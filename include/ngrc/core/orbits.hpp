@@ -15,6 +15,7 @@
 
 #include <Eigen/Core>
 #include <complex>
+#include <map>
 #include <utility>
 #include <vector>
 
@@ -70,5 +71,21 @@ struct PeriodicOrbit {
 /// has fewer ("plant 'henon' has 2 fixed point(s) of period 1, asked for
 /// number 3") or the period is out of range.
 [[nodiscard]] PeriodicOrbit find_orbit(const Plant& plant, int period, int number);
+
+/// The orbits of one plant, each period searched once, on its first request
+/// (default options): what reads several orbits of a plant, such as a target
+/// fixed:2 and a start state fixed:1, shares one search. orbit() is
+/// find_orbit's answer and error, bit for bit. Holds `plant` by reference.
+class OrbitCatalog {
+ public:
+  explicit OrbitCatalog(const Plant& plant) : plant_(plant) {}
+  [[nodiscard]] const Plant& plant() const { return plant_; }
+  /// find_orbit(plant(), period, number).
+  [[nodiscard]] const PeriodicOrbit& orbit(int period, int number);
+
+ private:
+  const Plant& plant_;
+  std::map<int, std::vector<PeriodicOrbit>> by_period_;
+};
 
 }  // namespace ngrc

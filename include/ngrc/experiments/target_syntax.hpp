@@ -22,12 +22,18 @@
 
 #include "ngrc/core/desired_trajectory.hpp"
 #include "ngrc/core/features.hpp"
+#include "ngrc/core/orbits.hpp"
 #include "ngrc/core/plant.hpp"
 
 namespace ngrc {
 
 /// A desired trajectory for `plant`, on the outputs of `spec`.
 [[nodiscard]] DesiredTrajectory parse_target(std::string_view text, const Plant& plant,
+                                             const FeatureSpec& spec, std::string_view what);
+
+/// The same on the orbits of a catalog (orbits.hpp): a target and a start
+/// state parsed on one catalog search each period of its plant once.
+[[nodiscard]] DesiredTrajectory parse_target(std::string_view text, OrbitCatalog& orbits,
                                              const FeatureSpec& spec, std::string_view what);
 
 /// A target that needs no plant: seq:... or file:PATH (fixed:N and orbit:P
@@ -37,6 +43,9 @@ namespace ngrc {
 
 /// A start state of `plant`.
 [[nodiscard]] Eigen::VectorXd parse_state(std::string_view text, const Plant& plant,
+                                          std::string_view what);
+/// A start state of the catalog's plant, its fixed points from the catalog.
+[[nodiscard]] Eigen::VectorXd parse_state(std::string_view text, OrbitCatalog& orbits,
                                           std::string_view what);
 
 /// The gain K, output_dim x output_dim.
