@@ -980,14 +980,12 @@ AlphaSearchFactor::Projection AlphaSearchFactor::project(
 AlphaSearchResult AlphaSearchFactor::search(const Eigen::MatrixXd& test_features,
                                             const Eigen::MatrixXd& test_targets,
                                             const AlphaSearchOptions& options) const {
-  const Impl& f = *impl_;
+  // The options first, then the sizes, as select_alpha: project() checks
+  // the test features, the search on it the targets.
   options.validate();
-  if (test_features.cols() != test_targets.cols() ||
-      f.train_features.rows() != test_features.rows() ||
-      f.train_targets.rows() != test_targets.rows()) {
+  if (test_features.cols() != test_targets.cols()) {
     throw InputError("alpha search: training and test matrices have inconsistent sizes");
   }
-  if (test_features.cols() == 0) throw InputError("alpha search: needs at least one test sample");
   return search(project(test_features), test_targets, options);
 }
 
@@ -1025,7 +1023,8 @@ AlphaSearchResult AlphaSearchFactor::search(const Projection& test,
   // Up to PivotedQr::kMaxCols features every sum below runs in one fixed
   // order (fixed_order.hpp, PivotedQr), so the search gives the same alpha
   // and weights on every instruction set; larger ones use Eigen's kernels.
-  const bool fixed = fixed_order_design(n);
+  // The projection was made on the same path.
+  const bool fixed = tp.fixed;
   auto filter_at = [&](double alpha, const Eigen::VectorXd& sv, Eigen::VectorXd& filter) {
     for (Eigen::Index i = 0; i < r; ++i) {
       const double denom = sv(i) * sv(i) + alpha;

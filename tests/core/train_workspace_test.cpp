@@ -277,38 +277,29 @@ TEST(TrainingDataGenerator, RewriteRefusesSegmentsThatDoNotFit) {
   ASSERT_EQ(data.segments.size(), 1U);
   const ngrc::TrainingData generated = data;
 
+  // Refused before anything is written: the samples stay those of generate().
+  const auto expect_refused = [&](ngrc::TrainingData& bad, const std::string& message) {
+    try {
+      generator.rewrite_datasets(bad);
+      ADD_FAILURE() << "accepted; expected: " << message;
+    } catch (const ngrc::InputError& e) {
+      EXPECT_EQ(e.what(), message);
+    }
+    EXPECT_TRUE(same(bad.train.features, generated.train.features));
+    EXPECT_TRUE(same(bad.test.targets, generated.test.targets));
+  };
   ngrc::TrainingData short_one = generated;
   ngrc::TrainingSegment& piece = short_one.segments.front();
   piece.states.conservativeResize(piece.states.rows() - 1, Eigen::NoChange);
   piece.controls.conservativeResize(piece.controls.rows() - 1, Eigen::NoChange);
-  EXPECT_THROW(
-      {
-        try {
-          generator.rewrite_datasets(short_one);
-        } catch (const ngrc::InputError& e) {
-          EXPECT_STREQ(e.what(),
-                       "training data: the segments hold 13 samples, the generator writes "
-                       "train_points + test_points = 14");
-          throw;
-        }
-      },
-      ngrc::InputError);
-
+  expect_refused(short_one,
+                 "training data: the segments hold 13 samples, the generator writes "
+                 "train_points + test_points = 14");
   ngrc::TrainingData wide = generated;
   wide.segments.front().states.conservativeResize(Eigen::NoChange, 3);
-  EXPECT_THROW(
-      {
-        try {
-          generator.rewrite_datasets(wide);
-        } catch (const ngrc::InputError& e) {
-          EXPECT_STREQ(e.what(),
-                       "training data: segment 0 has states 15 x 3 and controls 14 x 1; this "
-                       "plant needs 2 state and 1 control columns and one more state row than "
-                       "control rows");
-          throw;
-        }
-      },
-      ngrc::InputError);
+  expect_refused(wide,
+                 "training data: segment 0 has states 15 x 3 and controls 14 x 1; this plant "
+                 "needs 2 state and 1 control columns and one more state row than control rows");
 }
 
 }  // namespace
